@@ -1,0 +1,269 @@
+"""Continuous-time state-space vortex-lattice aerodynamics (the fluid part of the FOM).
+
+Bound circulation is algebraic. No penetration at the collocation points, linearised about
+the steady state, reads (DESIGN §3)
+
+    A_bb ΔΓ_b + A_bw w_f = −(N_a a + G u),
+
+with a = (ΔV, ω) the motion inputs (body axes, see :mod:`builder.loads`), N_a = [nᵢᵀ, −(rᵢ×nᵢ)ᵀ]
+and G = diag(nᵢ·e_g) for a gust of unit direction e_g sampled at the collocation points.
+Eliminating ΔΓ_b and inserting the trailing-edge circulation P ΔΓ_b into the wake transport
+(:mod:`builder.wake`) gives the explicit fluid ODE of Eq. (3), linearised as in Eq. (5):
+
+    dw_f/dt = A_ff w_f + B_a a + B_g u,
+    A_ff = D − E V,   V = P A_bb⁻¹ A_bw (n_s × n_f, dense but thin),
+    B_a = −E P A_bb⁻¹ N_a,   B_g = −E P A_bb⁻¹ G,
+
+and the loads (body axes, about the CG)
+
+    f = C_w w_f + D_a a + D_ȧ ȧ + D_g u + D_ġ u̇,
+
+which keep the apparent-mass (ȧ) and gust-rate (u̇) terms. A_ff is never formed: products use
+D (sparse) and V, and shifted solves (A_ff − σI)⁻¹ use the Woodbury identity on the
+lower-triangular sparse D − σI with the n_s × n_s capacitance matrix (set up once per σ,
+O(n_s n_f) per right-hand side, no dense n_f × n_f factorisation).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .influence import Influence, normalwash_pg, trim_rows
+from .lattice import Lattice
+from .loads import LoadOperators, build_load_operators
+from .wake import Wake
+
+GUST_DIRECTIONS = {"vertical": np.array([0.0, 0.0, 1.0]), "lateral": np.array([0.0, 1.0, 0.0])}
+"""Gust velocity component carried by the gust input, stability axes (FD: z down, y right)."""
+
+
+def stability_to_body(alpha: float) -> np.ndarray:
+    """R_bs: stability-axis vector → body-axis vector, body pitched nose-up by α."""
+    c, s = np.cos(alpha), np.sin(alpha)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def free_stream(speed: float, alpha: float) -> np.ndarray:
+    """Relative air velocity at trim in body axes, V₀ = −U (cos α, 0, sin α)."""
+    return -speed * np.array([np.cos(alpha), 0.0, np.sin(alpha)])
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """Steady solution at angle of attack ``alpha`` and trim-surface incidence ``tail_incidence``."""
+
+    alpha: float
+    tail_incidence: float
+    gamma: np.ndarray       # (n_b,) bound circulation
+    v0: np.ndarray          # (3,) relative air velocity, body axes
+    loads: np.ndarray       # (6,) body-axis loads about the CG (Kutta–Joukowski + drag)
+
+
+@dataclass
+class SteadySolver:
+    """Steady vortex-lattice solutions for any (α, tail incidence).
+
+    In steady flow every wake ring of a strip carries Γ_TE, and the rings of a strip sum to a
+    single ring from the shedding line to the wake end (the interior spanwise segments
+    cancel), so the steady wake influence needs only n_s long rings, not the full wake.
+    """
+
+    lattice: Lattice
+    wake: Wake
+    influence: Influence
+    rho: float
+    speed: float
+    s_ref: float
+    cd0: float
+    mach: float
+    _strip: np.ndarray = field(init=False)
+    _strip_tilt: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self._strip, self._strip_tilt = steady_wake_influence(self.lattice, self.wake, self.mach)
+
+    def aic(self, tail_incidence: float) -> np.ndarray:
+        """Steady influence matrix A_bb + (wake of each strip) P."""
+        bb, _ = self.influence.matrices(tail_incidence, bound_only=True)
+        strip = self._strip.copy()
+        rows = self.influence.trim_rows
+        if rows.size and tail_incidence != 0.0:
+            strip[rows] = np.cos(tail_incidence) * strip[rows] + np.sin(tail_incidence) * self._strip_tilt
+        aic = bb.copy()
+        aic[:, self.lattice.te_panel] += strip
+        return aic
+
+    def solve(self, alpha: float, tail_incidence: float) -> SteadyState:
+        """Steady circulation and loads."""
+        n = self.lattice.normals(tail_incidence)
+        v0 = free_stream(self.speed, alpha)
+        gamma = la.solve(self.aic(tail_incidence), -(n @ v0))
+        ops = build_load_operators(self.lattice, n, gamma, v0, self.rho, self.s_ref, self.cd0)
+        return SteadyState(alpha, tail_incidence, gamma, v0, ops.steady)
+
+
+def steady_wake_influence(lattice: Lattice, wake: Wake, mach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Normal-wash (n_b, n_s) of each strip's whole steady wake (one long ring), base and tilted rows."""
+    last = np.append(wake.first[1:], wake.n_states) - 1
+    rings = np.concatenate([wake.corners[wake.first][:, :2], wake.corners[last][:, 2:]], axis=1)
+    base = normalwash_pg(lattice.colloc, lattice.normal0, rings, mach)
+    rows = trim_rows(lattice)
+    tilt = normalwash_pg(lattice.colloc[rows], np.cross(lattice.span_axis[rows], lattice.normal0[rows]), rings, mach)
+    return base, tilt
+
+
+class FluidShiftedSolver:
+    """(A_ff − σI)⁻¹ and its adjoint for one complex or real shift σ (Woodbury identity).
+
+    (M − E V)⁻¹ r = M⁻¹ r + M⁻¹E (I − V M⁻¹E)⁻¹ V M⁻¹ r,  M = D − σI lower triangular.
+    """
+
+    def __init__(self, model: "AeroStateSpace", sigma: complex) -> None:
+        self.sigma = sigma
+        dtype = complex if np.iscomplexobj(sigma) or complex(sigma).imag != 0 else float
+        self.dtype = np.dtype(dtype)
+        if self.dtype == float:
+            sigma = float(np.real(sigma))
+        m = (model.D - sigma * sp.identity(model.n_fluid, format="csc")).astype(self.dtype).tocsc()
+        self._lu = spla.splu(m, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+        self._V = model.V
+        self._X = self._lu_solve(model.E.toarray())                                # M⁻¹E
+        self._cap = la.lu_factor(np.eye(model.n_strips) - self._V @ self._X)     # I − V M⁻¹E
+        self._E = model.E
+        self._Y: np.ndarray | None = None
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        """x = (A_ff − σI)⁻¹ r for r of shape (n_f,) or (n_f, k)."""
+        y = self._lu_solve(r)
+        return y + self._X @ la.lu_solve(self._cap, self._V @ y)
+
+    def _lu_solve(self, r: np.ndarray, trans: str = "N") -> np.ndarray:
+        """M⁻¹ r (or M⁻ᴴ r), splitting a complex right-hand side when M is real."""
+        r = np.asarray(r)
+        if self.dtype == float and np.iscomplexobj(r):
+            return self._lu.solve(np.ascontiguousarray(r.real), trans=trans) + \
+                1j * self._lu.solve(np.ascontiguousarray(r.imag), trans=trans)
+        return self._lu.solve(np.ascontiguousarray(r, dtype=np.result_type(r, self.dtype)), trans=trans)
+
+    def solve_adjoint(self, r: np.ndarray) -> np.ndarray:
+        """x = (A_ff − σI)⁻ᴴ r, from (A⁻¹)ᴴ = M⁻ᴴ + M⁻ᴴVᴴ C⁻ᴴ (M⁻¹E)ᴴ."""
+        if self._Y is None:
+            self._Y = self._lu_solve(self._V.T, trans="H")                          # M⁻ᴴVᴴ
+        r = np.asarray(r)
+        y = self._lu_solve(r, trans="H")
+        return y + self._Y @ la.lu_solve(self._cap, self._X.conj().T @ r, trans=2)
+
+
+@dataclass(frozen=True)
+class GustOperators:
+    """Gust input of one direction: B_g = −E gp, loads D_g u + D_ġ u̇."""
+
+    direction: str
+    unit_body: np.ndarray   # (3,) gust direction in body axes
+    gp: np.ndarray          # (n_s, n_b) P A_bb⁻¹ G
+    load: np.ndarray        # (6, n_b) D_g
+    load_rate: np.ndarray   # (6, n_b) D_ġ
+
+
+@dataclass(frozen=True)
+class AeroStateSpace:
+    """Linearised fluid model about a steady state (see module docstring)."""
+
+    lattice: Lattice
+    wake: Wake
+    steady: SteadyState
+    D: sp.csc_matrix
+    E: sp.csc_matrix
+    V: np.ndarray            # (n_s, n_f)
+    B_a: np.ndarray          # (n_f, 6)
+    C_w: np.ndarray          # (6, n_f)
+    D_a: np.ndarray          # (6, 6)
+    D_adot: np.ndarray       # (6, 6)
+    gusts: dict[str, GustOperators]
+    loads_ops: LoadOperators
+    rho: float
+    speed: float
+
+    @property
+    def n_fluid(self) -> int:
+        return self.D.shape[0]
+
+    @property
+    def n_strips(self) -> int:
+        return self.E.shape[1]
+
+    def apply_ff(self, x: np.ndarray) -> np.ndarray:
+        """A_ff x."""
+        return self.D @ x - self.E @ (self.V @ x)
+
+    def apply_ff_adjoint(self, y: np.ndarray) -> np.ndarray:
+        """A_ffᴴ y (A_ff is real)."""
+        return self.D.T @ y - self.V.T @ (self.E.T @ y)
+
+    def gust_input(self, direction: str, u: np.ndarray) -> np.ndarray:
+        """B_g u for gust samples u at the collocation points, (n_b,) or (n_b, k)."""
+        return -(self.E @ (self.gusts[direction].gp @ u))
+
+    def shifted(self, sigma: complex) -> FluidShiftedSolver:
+        """Factorisation of A_ff − σI, reusable across right-hand sides."""
+        return FluidShiftedSolver(self, sigma)
+
+    def loads(self, w_f: np.ndarray, a: np.ndarray, a_dot: np.ndarray,
+              direction: str | None = None, u: np.ndarray | None = None,
+              u_dot: np.ndarray | None = None) -> np.ndarray:
+        """Load perturbation f (6,) or (6, k) for given fluid state, motion and gust."""
+        f = self.C_w @ w_f + self.D_a @ a + self.D_adot @ a_dot
+        if direction is not None:
+            g = self.gusts[direction]
+            f = f + g.load @ u + g.load_rate @ u_dot
+        return f
+
+    def motion_frequency_response(self, omega: float, a_hat: np.ndarray) -> np.ndarray:
+        """Loads for harmonic motion a = â e^{iωt} (Eq. 8 then the load functional)."""
+        w = -self.shifted(1j * omega).solve(self.B_a @ a_hat)
+        return self.loads(w, a_hat, 1j * omega * a_hat)
+
+    def gust_frequency_response(self, omega: float, direction: str, u_hat: np.ndarray) -> np.ndarray:
+        """Loads for a harmonic gust u = û e^{iωt} at the collocation points (Eq. 9)."""
+        w = -self.shifted(1j * omega).solve(self.gust_input(direction, u_hat))
+        return self.loads(w, np.zeros(6), np.zeros(6), direction, u_hat, 1j * omega * u_hat)
+
+
+def linearise(lattice: Lattice, wake: Wake, influence: Influence, steady: SteadyState,
+              rho: float, speed: float, s_ref: float, cd0: float) -> AeroStateSpace:
+    """Assemble the fluid state space about ``steady`` (module docstring, Eq. 5–9)."""
+    normals = lattice.normals(steady.tail_incidence)
+    bb, bw = influence.matrices(steady.tail_incidence)
+    lu = la.lu_factor(bb)
+    ops = build_load_operators(lattice, normals, steady.gamma, steady.v0, rho, s_ref, cd0)
+    n_s, n_b = lattice.n_strips, lattice.n_panels
+    P = np.zeros((n_s, n_b))
+    P[np.arange(n_s), lattice.te_panel] = 1.0
+    Z = np.vstack([P, ops.circulation, ops.circulation_rate])          # rows needing A_bb⁻¹
+    Y = la.lu_solve(lu, Z.T, trans=1).T                                 # Z A_bb⁻¹
+    W = Y @ bw
+    Y_p, Y_c, Y_r = Y[:n_s], Y[n_s:n_s + 6], Y[n_s + 6:]
+    V, W_c, W_r = W[:n_s], W[n_s:n_s + 6], W[n_s + 6:]
+    D, E = wake.D, wake.E
+    N_a = np.hstack([normals, -np.cross(lattice.colloc, normals)])
+    B_a = -(E @ (Y_p @ N_a))
+    W_rE = (E.T @ W_r.T).T                                              # W_Γ̇ E  (6, n_s)
+    C_w = -W_c - (D.T @ W_r.T).T + W_rE @ V
+    D_a = -Y_c @ N_a - W_r @ B_a + ops.motion
+    D_adot = -Y_r @ N_a
+    R_bs = stability_to_body(steady.alpha)
+    gusts = {}
+    for name, e_s in GUST_DIRECTIONS.items():
+        e_b = R_bs @ e_s
+        gops = build_load_operators(lattice, normals, steady.gamma, steady.v0, rho, s_ref, cd0, e_b)
+        g = normals @ e_b
+        gp = Y_p * g[None, :]
+        load = -(Y_c * g[None, :]) + W_rE @ gp + gops.gust
+        load_rate = -(Y_r * g[None, :])
+        gusts[name] = GustOperators(name, e_b, gp, load, load_rate)
+    return AeroStateSpace(lattice, wake, steady, D.tocsc(), E.tocsc(), V, B_a, C_w, D_a, D_adot,
+                          gusts, ops, rho, speed)

@@ -1,0 +1,254 @@
+"""The coupled full-order model (FOM) and its operator interface (DESIGN §2, paper Eq. 4–9).
+
+State w = (w_f, w_r), w_f the wake circulations, w_r = (η, η̇) the modal rigid-body
+coordinates (:mod:`builder.rigid_body`). Linearised about trim (Eq. 5):
+
+    dw/dt = A w + B u + B' u̇,   A = [[A_ff, A_fr], [A_rf, A_rr]]   (Eq. 6)
+
+The aerodynamic motion inputs follow from the rigid-body state (stability → body axes R_bs):
+ΔV = R_bs(V₀,s × ϑ − ẋ_t), ω = R_bs ϑ̇, i.e. a = K_η η + K_η̇ η̇. The rigid-body rows are
+Eq. (24) with the loads of :mod:`builder.aerodynamics`; the apparent-mass term D_ȧ ȧ contains
+η̈ and is moved to the left: M_e η̈ = …, M_e = I − Tᵀ R₆ D_ȧ K_η̇.
+
+The reduction code only uses this interface: products with A and its blocks, shifted solves
+(A_ff − σI)⁻¹ and (A − σI)⁻¹ and their adjoints, the gust input operators and the outputs, so
+another FOM with the same methods plugs in unchanged.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse.linalg as spla
+
+from .aerodynamics import (AeroStateSpace, FluidShiftedSolver, SteadySolver, linearise,
+                           stability_to_body)
+from .aircraft import Aircraft, load_aircraft
+from .atmosphere import isa
+from .influence import compute_influence
+from .lattice import Lattice, build_lattice
+from .rigid_body import RigidBody, attitude_stiffness, rigid_body, skew
+from .trim import G0, Trim, trim
+from .wake import build_wake
+
+N_RIGID = 12
+CHI_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+
+
+@dataclass
+class FullOrderModel:
+    """Coupled aerodynamic / rigid-body FOM linearised about trim."""
+
+    aircraft: Aircraft
+    aero: AeroStateSpace
+    rigid: RigidBody
+    trim: Trim
+    rho: float
+    speed: float
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        alpha = self.trim.steady.alpha
+        self.R_bs = stability_to_body(alpha)
+        self.R6 = la.block_diag(self.R_bs.T, self.R_bs.T)          # body loads → stability
+        T = self.rigid.T
+        v0_s = np.array([-self.speed, 0.0, 0.0])
+        k_eta = np.zeros((6, 6))
+        k_eta[:3, 3:] = self.R_bs @ skew(v0_s)                      # ΔV = R_bs (V₀ × ϑ)
+        k_rate = la.block_diag(-self.R_bs, self.R_bs)               # ΔV −= R_bs ẋ_t, ω = R_bs ϑ̇
+        self.K_eta, self.K_rate = k_eta @ T, k_rate @ T
+        thrust_s = np.array([self.trim.thrust, 0.0, 0.0])
+        self.K_rot = attitude_stiffness(self.trim.aero_force_s, thrust_s)
+        a = self.aero
+        TR = T.T @ self.R6
+        m_e = np.eye(6) - TR @ a.D_adot @ self.K_rate
+        self.G = np.linalg.inv(m_e)                                  # 6 × 6
+        self.A_fr = a.B_a @ np.hstack([self.K_eta, self.K_rate])    # n_f × 12
+        self.A_rf = np.vstack([np.zeros((6, self.n_fluid)), self.G @ TR @ a.C_w])
+        stiff = TR @ a.D_a @ self.K_eta + T.T @ self.K_rot @ T
+        damp = TR @ (a.D_a @ self.K_rate + a.D_adot @ self.K_eta)
+        self.A_rr = np.block([[np.zeros((6, 6)), np.eye(6)], [self.G @ stiff, self.G @ damp]])
+
+    # ----- sizes -------------------------------------------------------------------------
+    @property
+    def n_fluid(self) -> int:
+        return self.aero.n_fluid
+
+    @property
+    def n(self) -> int:
+        return self.n_fluid + N_RIGID
+
+    @property
+    def lattice(self) -> Lattice:
+        return self.aero.lattice
+
+    # ----- products with A ---------------------------------------------------------------
+    def apply(self, w: np.ndarray) -> np.ndarray:
+        """A w for w of shape (n,) or (n, k)."""
+        wf, wr = w[:self.n_fluid], w[self.n_fluid:]
+        return np.concatenate([self.aero.apply_ff(wf) + self.A_fr @ wr,
+                               self.A_rf @ wf + self.A_rr @ wr], axis=0)
+
+    def apply_adjoint(self, y: np.ndarray) -> np.ndarray:
+        """Aᴴ y (A is real)."""
+        yf, yr = y[:self.n_fluid], y[self.n_fluid:]
+        return np.concatenate([self.aero.apply_ff_adjoint(yf) + self.A_rf.T @ yr,
+                               self.A_fr.T @ yf + self.A_rr.T @ yr], axis=0)
+
+    def shifted_fluid(self, sigma: complex) -> FluidShiftedSolver:
+        """(A_ff − σI)⁻¹ and adjoint, factorised once for σ."""
+        return self.aero.shifted(sigma)
+
+    def shifted(self, sigma: complex) -> "CoupledShiftedSolver":
+        """(A − σI)⁻¹ and adjoint by block elimination on the rigid-body Schur complement."""
+        return CoupledShiftedSolver(self, sigma)
+
+    # ----- gust input --------------------------------------------------------------------
+    def gust_points(self) -> np.ndarray:
+        """Points where the gust is sampled (collocation points), body axes, m."""
+        return self.lattice.colloc
+
+    def gust_points_stability(self) -> np.ndarray:
+        """Gust sample points in the stability (reference-frame) axes."""
+        return self.lattice.colloc @ self.R_bs
+
+    def gust_input(self, direction: str, u: np.ndarray, u_dot: np.ndarray) -> np.ndarray:
+        """B u + B' u̇ for gust samples at the collocation points (full state vector)."""
+        g = self.aero.gusts[direction]
+        TR = self.rigid.T.T @ self.R6
+        rows = self.G @ TR @ (g.load @ u + g.load_rate @ u_dot)
+        zeros = np.zeros((6,) + np.shape(u)[1:], dtype=np.result_type(u, u_dot))
+        return np.concatenate([self.aero.gust_input(direction, u), zeros, rows], axis=0)
+
+    # ----- outputs -----------------------------------------------------------------------
+    def motion_inputs(self, w_r: np.ndarray, w_r_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Aerodynamic motion inputs a and ȧ from (η, η̇) and their rates."""
+        eta, eta_dot = w_r[:6], w_r[6:]
+        eta_ddot = w_r_dot[6:]
+        return self.K_eta @ eta + self.K_rate @ eta_dot, self.K_eta @ eta_dot + self.K_rate @ eta_ddot
+
+    def outputs(self, w: np.ndarray, w_dot: np.ndarray, direction: str | None = None,
+                u: np.ndarray | None = None, u_dot: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Physical outputs for state(s) w (n,) or (n, k).
+
+        χ and χ̇ (stability axes), perturbation body-axis aerodynamic force and moment about the
+        CG, ΔC_L, ΔC_m (about the moment reference point), the aerodynamic load-factor increment
+        Δn_z = −ΔF_z,b/(m g), and the generalised forces Tᵀ f_χ (mass-normalised, including the
+        turning of the trimmed loads).
+        """
+        wf, wr = w[:self.n_fluid], w[self.n_fluid:]
+        a, a_dot = self.motion_inputs(wr, w_dot[self.n_fluid:])
+        f_b = self.aero.loads(wf, a, a_dot, direction, u, u_dot)
+        T = self.rigid.T
+        chi, chi_dot = T @ wr[:6], T @ wr[6:]
+        f_s = self.R6 @ f_b
+        f_s[:3] = f_s[:3] + self.K_rot[:3] @ chi
+        q_s = 0.5 * self.rho * self.speed**2 * self.aircraft.reference.S_ref
+        ref = self.aircraft.reference
+        arm = np.asarray(self.moment_point_body())
+        m_ref = f_b[3:] - np.cross(arm, f_b[:3], axis=0)
+        weight = self.rigid.mass * G0
+        return {
+            "chi": chi, "chi_dot": chi_dot,
+            "force_body": f_b[:3], "moment_body": f_b[3:],
+            "CL": -(self.R_bs.T @ f_b[:3])[2] / q_s,
+            "Cm": m_ref[1] / (q_s * ref.c_ref),
+            "load_factor": -f_b[2] / weight,
+            "gaf": T.T @ f_s,
+        }
+
+    def moment_point_body(self) -> np.ndarray:
+        """Moment reference point (C_m) in body axes about the CG."""
+        cg = np.asarray(self.aircraft.mass.cg)
+        return (np.asarray(self.aircraft.reference.moment_point) - cg) * np.array([-1.0, 1.0, -1.0])
+
+    # ----- eigenvalues -------------------------------------------------------------------
+    def eigs_near(self, sigma: complex, k: int = 4, tol: float = 1e-12,
+                  v0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """k eigenpairs of A nearest σ by shift-invert Arnoldi (ARPACK) with FOM shifted solves."""
+        solver = self.shifted(complex(sigma))
+        n = self.n
+        op_a = spla.LinearOperator((n, n), matvec=lambda x: self.apply(x), dtype=complex)
+        op_inv = spla.LinearOperator((n, n), matvec=solver.solve, dtype=complex)
+        vals, vecs = spla.eigs(op_a, k=k, sigma=complex(sigma), OPinv=op_inv, tol=tol, v0=v0)
+        order = np.argsort(np.abs(vals - sigma))
+        return vals[order], vecs[:, order]
+
+
+class CoupledShiftedSolver:
+    """(A − σI)⁻¹ with S(σ) = A_rr − σI − A_rf (A_ff − σI)⁻¹ A_fr (Eq. 17 with β = 1)."""
+
+    def __init__(self, fom: FullOrderModel, sigma: complex) -> None:
+        self.fom = fom
+        self.sigma = sigma
+        self.fluid = fom.aero.shifted(sigma)
+        self._Zf = self.fluid.solve(fom.A_fr)                       # (A_ff − σ)⁻¹ A_fr
+        s = fom.A_rr - sigma * np.eye(N_RIGID) - fom.A_rf @ self._Zf
+        self.schur = s
+        self._lu = la.lu_factor(s)
+        self._Zr: np.ndarray | None = None
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        """x = (A − σI)⁻¹ r."""
+        n_f = self.fom.n_fluid
+        yf = self.fluid.solve(r[:n_f])
+        xr = la.lu_solve(self._lu, r[n_f:] - self.fom.A_rf @ yf)
+        return np.concatenate([yf - self._Zf @ xr, xr], axis=0)
+
+    def solve_adjoint(self, r: np.ndarray) -> np.ndarray:
+        """x = (A − σI)⁻ᴴ r, the same elimination on Aᴴ."""
+        n_f = self.fom.n_fluid
+        if self._Zr is None:
+            self._Zr = self.fluid.solve_adjoint(self.fom.A_rf.T)    # (A_ff − σ)⁻ᴴ A_rfᴴ
+        yf = self.fluid.solve_adjoint(r[:n_f])
+        xr = la.lu_solve(self._lu, r[n_f:] - self.fom.A_fr.T @ yf, trans=2)
+        return np.concatenate([yf - self._Zr @ xr, xr], axis=0)
+
+
+def flight_state(aircraft: Aircraft) -> tuple[float, float]:
+    """(air density, true airspeed) of the aircraft's flight condition."""
+    atm = isa(aircraft.flight.altitude)
+    speed = aircraft.flight.speed if aircraft.flight.speed is not None else aircraft.flight.mach * atm.speed_of_sound
+    return atm.density, speed
+
+
+def assemble_aerodynamics(aircraft: Aircraft, alpha: float = 0.0, tail_incidence: float = 0.0) -> AeroStateSpace:
+    """The fluid state space alone at a prescribed (α, δ_t), for prescribed-motion studies."""
+    rho, speed = flight_state(aircraft)
+    lattice = build_lattice(aircraft)
+    wake = build_wake(lattice, aircraft.wake, speed)
+    influence = compute_influence(lattice, wake, aircraft.flight.mach)
+    solver = SteadySolver(lattice, wake, influence, rho, speed, aircraft.reference.S_ref, aircraft.CD0,
+                          aircraft.flight.mach)
+    return linearise(lattice, wake, influence, solver.solve(alpha, tail_incidence), rho, speed,
+                     aircraft.reference.S_ref, aircraft.CD0)
+
+
+def assemble(aircraft: Aircraft | str | Path = "default", preset: str = "default", *,
+             modes: str = "mixed", trim_tail: bool | None = None) -> FullOrderModel:
+    """Build lattice, wake and influence, trim, linearise and couple: the FOM of DESIGN §3."""
+    if not isinstance(aircraft, Aircraft):
+        aircraft = load_aircraft(aircraft, preset)
+    t0 = time.perf_counter()
+    rho, speed = flight_state(aircraft)
+    lattice = build_lattice(aircraft)
+    wake = build_wake(lattice, aircraft.wake, speed)
+    influence = compute_influence(lattice, wake, aircraft.flight.mach)
+    t1 = time.perf_counter()
+    solver = SteadySolver(lattice, wake, influence, rho, speed, aircraft.reference.S_ref, aircraft.CD0,
+                          aircraft.flight.mach)
+    if trim_tail is None:
+        trim_tail = lattice.trim_surface is not None
+    tr = trim(solver, aircraft.mass.mass, aircraft.reference.c_ref, trim_tail=trim_tail)
+    t2 = time.perf_counter()
+    aero = linearise(lattice, wake, influence, tr.steady, rho, speed,
+                     aircraft.reference.S_ref, aircraft.CD0)
+    rb = rigid_body(aircraft.mass.mass, np.asarray(aircraft.mass.inertia), stability_to_body(tr.steady.alpha).T, modes)
+    fom = FullOrderModel(aircraft, aero, rb, tr, rho, speed)
+    t3 = time.perf_counter()
+    fom.timings.update(influence_seconds=t1 - t0, trim_seconds=t2 - t1, linearise_seconds=t3 - t2,
+                       assembly_seconds=t3 - t0)
+    return fom
