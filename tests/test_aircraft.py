@@ -211,7 +211,7 @@ def test_default_inertia():
     assert J[1, 1] == pytest.approx(4.49e7 * f, rel=1e-3)
     assert J[2, 2] == pytest.approx(6.74e7 * f, rel=1e-3)
     assert -J[0, 2] == pytest.approx(1.3e6 * f, rel=1e-3)
-    assert ac.mass.cg == (33.2, 0.0, 4.52)
+    assert ac.mass.cg == (36.08, 0.0, 4.52)
 
 
 def test_inertia_sign_convention():
