@@ -5,8 +5,11 @@ A straight segment from A to B with unit circulation induces at a point P (Katz 
 
     v = (1/4π) (r1 × r2) (|r1| + |r2|) / (|r1| |r2| (|r1| |r2| + r1·r2)),   r1 = P − A, r2 = P − B.
 
-The denominator vanishes only for points on the segment itself; a tiny core term keeps the
-expression finite there (it is never reached by collocation points of a valid lattice).
+The denominator vanishes only for points on the segment itself. A vanishing core of radius
+r_c = 10⁻⁸ × segment length keeps the expression finite there: near the segment the
+denominator behaves like 2 d² |r1||r2| at distance d, so adding 2 r_c² |r1||r2| changes the
+result by (r_c/d)², below 10⁻⁶ even for the 1000 m spanwise segments of the 2-D test wing seen
+from 3 cm. Collocation points of a valid lattice never lie on a segment.
 A vortex ring is the sum of its four segments, taken in corner order, so a positive
 circulation turns right-handed about the ring normal (r2 − r0) × (r3 − r1).
 
@@ -20,7 +23,7 @@ from collections.abc import Iterator
 import numpy as np
 
 _FOUR_PI = 4.0 * np.pi
-_CORE = 1e-12  # relative core term, in units of the segment length to the fourth power
+_CORE = 1e-8  # core radius relative to the segment length
 
 
 def segment_velocity(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -35,7 +38,7 @@ def segment_velocity(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nda
     cross = np.cross(r1, r2)
     dot = np.einsum("psk,psk->ps", r1, r2)
     length2 = np.einsum("sk,sk->s", b - a, b - a)[None, :]
-    denom = n1 * n2 * (n1 * n2 + dot) + _CORE * length2 * length2
+    denom = n1 * n2 * (n1 * n2 + dot + 2.0 * _CORE**2 * length2) + 1e-300
     factor = (n1 + n2) / (_FOUR_PI * denom)
     return cross * factor[:, :, None]
 

@@ -48,7 +48,8 @@ def panel_lengths(first: float, n_panels: int, n_uniform: int, length: float) ->
     def excess(r: float) -> float:
         return uniform + first * r * (r**n_grow - 1.0) / (r - 1.0) - length
 
-    ratio = brentq(excess, 1.0 + 1e-12, 10.0, xtol=1e-14)
+    upper = (length / first) ** (1.0 / n_grow)   # then the last panel alone spans the wake
+    ratio = brentq(excess, 1.0 + 1e-12, upper, xtol=1e-15)
     return np.concatenate([np.full(n_uniform, first), first * ratio ** np.arange(1, n_grow + 1)])
 
 

@@ -1,0 +1,148 @@
+"""The `gustrom` command line.
+
+    gustrom fom      [--aircraft FILE|default] [--preset coarse|default|fine] [--json]
+    gustrom verify   [--json] [--plots DIR] [--preset-fom default]
+    gustrom simulate [--aircraft …] [--preset …] [--gust-H M] [--amplitude M/S] [--direction vertical|lateral]
+                     [--pitch-deg DEG] [--t-end S] [--dt S] --out FILE.csv
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .aircraft import AircraftError
+from .trim import TrimError
+
+
+def _aircraft_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--aircraft", default="default", help="aircraft TOML file, or 'default' (built-in)")
+    p.add_argument("--preset", default="default", help="discretisation preset: coarse, default or fine")
+
+
+def _fom_summary(fom, solve_seconds: float, modes) -> dict:
+    tr = fom.trim
+    return {
+        "aircraft": fom.aircraft.name, "preset": fom.aircraft.preset,
+        "n_fluid": fom.n_fluid, "n_rigid": 12, "n_panels": fom.lattice.n_panels, "n_strips": fom.lattice.n_strips,
+        "alpha_deg": float(np.degrees(tr.steady.alpha)), "tail_incidence_deg": float(np.degrees(tr.steady.tail_incidence)),
+        "CL": tr.CL, "thrust_N": tr.thrust, "speed_m_s": fom.speed, "density_kg_m3": fom.rho,
+        "assembly_seconds": fom.timings["assembly_seconds"], "solve_seconds": solve_seconds,
+        "eigenvalues": [{"re": m.eigenvalue.real, "im": m.eigenvalue.imag, "mode": m.name,
+                         "omega_n": m.omega_n, "zeta": m.zeta} for m in modes],
+    }
+
+
+def time_shifted_solve(fom, sigma: complex = 0.3 + 2.0j, repeats: int = 5) -> float:
+    """Seconds of one complex shifted fluid solve (after its per-σ set-up), best of ``repeats``."""
+    solver = fom.shifted_fluid(sigma)
+    rhs = np.random.default_rng(0).standard_normal(fom.n_fluid) + 0j
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        solver.solve(rhs)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def cmd_fom(args: argparse.Namespace) -> int:
+    from .flight_modes import flight_modes
+    from .fom import assemble
+    fom = assemble(args.aircraft, args.preset)
+    summary = _fom_summary(fom, time_shifted_solve(fom), flight_modes(fom))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{summary['aircraft']} — preset {summary['preset']}")
+    print(f"  sizes: n_fluid {summary['n_fluid']}, n_rigid 12, n_panels {summary['n_panels']}, strips {summary['n_strips']}")
+    print(f"  trim: alpha {summary['alpha_deg']:.4f} deg, tail incidence {summary['tail_incidence_deg']:.4f} deg, "
+          f"CL {summary['CL']:.4f}, thrust {summary['thrust_N']:.1f} N (U = {summary['speed_m_s']:.2f} m/s)")
+    print(f"  assembly {summary['assembly_seconds']:.2f} s, one complex shifted solve {1e3 * summary['solve_seconds']:.2f} ms")
+    print("  eigenvalues of rigid-body origin (shift-invert Arnoldi on the coupled A):")
+    for e in summary["eigenvalues"]:
+        print(f"    {e['mode']:20s} {e['re']:+.6f} {e['im']:+.6f}j   omega_n {e['omega_n']:.4f} rad/s  zeta {e['zeta']:+.3f}")
+    return 0
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from .verification import run_all
+    plots = Path(args.plots) if args.plots else None
+    say = (lambda m: None) if args.json else (lambda m: print(f"[verify] {m} ...", file=sys.stderr, flush=True))
+    checks = run_all(plots, args.preset_fom, say)
+    ok = all(c.passed for c in checks)
+    if args.json:
+        print(json.dumps([c.as_dict() for c in checks], indent=2))
+    else:
+        width = max(len(c.name) for c in checks)
+        for c in checks:
+            print(f"{'PASS' if c.passed else 'FAIL'}  {c.name:{width}s}  {c.value:12.5g}  {c.tolerance:14s} {c.detail}")
+        print(f"{sum(c.passed for c in checks)} passed, {sum(not c.passed for c in checks)} failed")
+    return 0 if ok else 1
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .fom import assemble
+    from .gust import TravellingGust, one_minus_cosine
+    from .time_domain import simulate_fom
+    fom = assemble(args.aircraft, args.preset)
+    gust = None
+    if args.gust_H is not None:
+        amplitude = args.amplitude if args.amplitude is not None else 1e-4 * fom.speed
+        gust = TravellingGust(one_minus_cosine(args.gust_H, amplitude), fom.gust_points_stability()[:, 0],
+                              fom.speed, args.t_start)
+    w0 = None
+    if args.pitch_deg:
+        w0 = np.zeros(fom.n)
+        chi = np.zeros(6)
+        chi[4] = np.radians(args.pitch_deg)
+        w0[fom.n_fluid:fom.n_fluid + 6] = np.linalg.solve(fom.rigid.T, chi)
+    t = time.perf_counter()
+    trace = simulate_fom(fom, args.t_end, args.dt, gust=gust, direction=args.direction, w0=w0, progress="FOM")
+    seconds = time.perf_counter() - t
+    trace.write_csv(args.out)
+    print(json.dumps({"out": str(args.out), "steps": int(trace.time.size - 1), "seconds": seconds,
+                      "n_fluid": fom.n_fluid}))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="gustrom", description="Gust-load reduced-order models of free-flying aircraft")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("fom", help="assemble and trim the full-order model, print sizes, trim, timings, flight modes")
+    _aircraft_args(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_fom)
+    p = sub.add_parser("verify", help="independent checks of the full-order model against theory")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--plots", help="write comparison plots (PNG) into this folder")
+    p.add_argument("--preset-fom", default="default", help="preset of the aircraft for the flight-dynamics check")
+    p.set_defaults(func=cmd_verify)
+    p = sub.add_parser("simulate", help="time-domain FOM run (1-cos gust and/or pitch disturbance) to CSV")
+    _aircraft_args(p)
+    p.add_argument("--gust-H", type=float, help="1-cos gust gradient distance H, m (gust length 2H)")
+    p.add_argument("--amplitude", type=float, help="upward gust design velocity, m/s TAS (default 0.01 %% of U)")
+    p.add_argument("--direction", default="vertical", choices=["vertical", "lateral"])
+    p.add_argument("--t-start", type=float, default=0.0, help="time the gust front reaches the aircraft nose, s")
+    p.add_argument("--pitch-deg", type=float, default=0.0, help="initial pitch disturbance, deg")
+    p.add_argument("--t-end", type=float, default=20.0)
+    p.add_argument("--dt", type=float, default=0.002)
+    p.add_argument("--out", required=True, help="CSV file for the traces")
+    p.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (AircraftError, TrimError, ValueError, OSError) as exc:
+        print(f"gustrom {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

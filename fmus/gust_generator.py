@@ -1,0 +1,222 @@
+"""GustGenerator FMU: the CS-25.341(a) '1-cos' discrete gust at the aircraft's gust stations.
+
+Gust shape (CS-25.341(a)(2))::
+
+    U(s) = (U_ds / 2) (1 - cos(pi s / H))   for 0 <= s <= 2 H,   0 otherwise,
+
+with s the distance the gust front has travelled past a station. The gust is frozen in the
+air and the aircraft flies through it at the true airspeed U_inf (``airspeed``), so the front
+reaches station i (body x_i, forward positive, x_1 the most forward) at
+
+    t_i = t_start + (x_1 - x_i) / U_inf,    s_i(t) = U_inf (t - t_i).
+
+Design velocity (CS-25.341(a)(5)): U_ds = U_ref F_g (H / 107 m)^(1/6) in EAS, with U_ref =
+17.07 m/s EAS at sea level, 13.41 m/s at 4572 m and 6.36 m/s at 18288 m (linear in between;
+outside 0..18288 m the FMU refuses to run unless an explicit ``amplitude`` is given). The
+flight-profile alleviation factor is F_g = 0.5 (F_gz + F_gm), F_gz = 1 - Z_mo / 76200 m,
+F_gm = sqrt(R2 tan(pi R1 / 4)), R1 = MLW/MTOW, R2 = MZFW/MTOW. EAS is converted to TAS with
+the ISA density: TAS = EAS sqrt(rho_0 / rho(h)). A nonzero ``amplitude`` (TAS, m/s) replaces
+the CS-25 value.
+
+Outputs at each station i (flight-dynamics body axes, z down): ``gust.w[i]`` = -U (a positive
+design velocity is an up-gust) and ``gust.w_dot[i]`` for ``direction`` = 1 (vertical), or
+``gust.v[i]`` = +U (air moving toward +y) and ``gust.v_dot[i]`` for ``direction`` = 2
+(lateral); the other direction's outputs are 0. The rates are analytic:
+dU/dt = (U_ds / 2) (pi / H) sin(pi s / H) U_inf. Outputs are evaluated exactly at each
+communication point (no integration). ``gust.U_ds`` is the design velocity used (TAS, m/s).
+
+The number of stations n is fixed when the FMU is built (build option ``n_stations``,
+default 8).
+"""
+from __future__ import annotations
+
+import math
+
+if __package__:
+    from . import _fmu_runtime as rt
+else:  # inside an FMU: the helper is a top-level module whose name is unique to this FMU
+    import importlib
+
+    rt = importlib.import_module(__name__ + "__fmu_runtime")
+
+from pythonfmu.enums import Fmi2Causality
+
+# pythonfmu's C++ loader finds the slave class with the regex ``^class (\w+)\(\s*Fmi2Slave\s*\):``
+# so the base class must be spelled ``Fmi2Slave`` here; it is gustrom's error-handling base.
+Fmi2Slave = rt.GustromSlave
+
+DEFAULT_STATIONS = 8
+H_MIN, H_MAX = 9.0, 107.0  #: CS-25 gust gradient range, m
+U_REF_POINTS = ((0.0, 17.07), (4572.0, 13.41), (18288.0, 6.36))  #: (altitude m, U_ref m/s EAS)
+
+
+def reference_gust_velocity_eas(altitude: float) -> float:
+    """CS-25.341(a)(5)(i) reference gust velocity U_ref (m/s EAS) at ``altitude`` (m).
+
+    Linear between 17.07 m/s at sea level, 13.41 m/s at 4572 m and 6.36 m/s at 18288 m;
+    raises ``ValueError`` outside 0..18288 m.
+    """
+    (h0, u0), (h1, u1), (h2, u2) = U_REF_POINTS
+    if not math.isfinite(altitude) or altitude < h0 or altitude > h2:
+        raise ValueError(f"'altitude' = {altitude!r} m is outside the CS-25 range "
+                         f"[{h0}, {h2}] m (give an explicit 'amplitude' instead)")
+    if altitude <= h1:
+        return u0 + (u1 - u0) * (altitude - h0) / (h1 - h0)
+    return u1 + (u2 - u1) * (altitude - h1) / (h2 - h1)
+
+
+def flight_profile_alleviation(mlw: float, mtow: float, mzfw: float, zmo: float) -> float:
+    """CS-25.341(a)(6) flight-profile alleviation factor F_g (masses in kg, Z_mo in m)."""
+    for name, value in (("MLW", mlw), ("MTOW", mtow), ("MZFW", mzfw)):
+        if not math.isfinite(value) or value <= 0.0:
+            raise ValueError(f"'{name}' must be finite and > 0, got {value!r}")
+    if mlw > mtow or mzfw > mtow:
+        raise ValueError(f"'MLW' ({mlw!r}) and 'MZFW' ({mzfw!r}) must not exceed 'MTOW' ({mtow!r})")
+    if not math.isfinite(zmo) or zmo < 0.0 or zmo >= 76200.0:
+        raise ValueError(f"'Zmo' must be in [0, 76200) m, got {zmo!r}")
+    r1, r2 = mlw / mtow, mzfw / mtow
+    f_gz = 1.0 - zmo / 76200.0
+    f_gm = math.sqrt(r2 * math.tan(math.pi * r1 / 4.0))
+    return 0.5 * (f_gz + f_gm)
+
+
+def design_gust_velocity_tas(gradient: float, fg: float, altitude: float) -> float:
+    """CS-25 design gust velocity U_ds (m/s TAS) for gust gradient H (m), F_g and altitude (m)."""
+    u_eas = reference_gust_velocity_eas(altitude) * fg * (gradient / 107.0) ** (1.0 / 6.0)
+    _, _, rho = rt.isa(altitude)
+    return u_eas * math.sqrt(rt.ISA_RHO0 / rho)
+
+
+def one_minus_cosine(s: float, gradient: float, u_ds: float, airspeed: float) -> tuple[float, float]:
+    """Gust velocity U and its time rate dU/dt at penetration distance ``s`` (m)."""
+    if s < 0.0 or s > 2.0 * gradient:
+        return 0.0, 0.0
+    arg = math.pi * s / gradient
+    u = 0.5 * u_ds * (1.0 - math.cos(arg))
+    du_dt = 0.5 * u_ds * (math.pi / gradient) * math.sin(arg) * airspeed
+    return u, du_dt
+
+
+def default_station_positions(n: int) -> list[float]:
+    """Placeholder station positions (m, body x): evenly from +20 m (nose) to -30 m (tail)."""
+    if n == 1:
+        return [0.0]
+    return [20.0 - 50.0 * i / (n - 1) for i in range(n)]
+
+
+class GustGenerator(Fmi2Slave):
+    """FMI 2.0 co-simulation slave producing the '1-cos' gust velocities at n gust stations."""
+
+    author = "gustrom"
+    description = "CS-25.341(a) '1-cos' discrete gust at the ROM gust stations (body axes, SI)"
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        n = int(self.options.get("n_stations", DEFAULT_STATIONS))
+        if n < 1:
+            raise ValueError(f"build option 'n_stations' must be >= 1, got {n}")
+        self.n = n
+        par = Fmi2Causality.parameter
+        out = Fmi2Causality.output
+        self.add_real("H", 58.0, causality=par, unit="m",
+                      description="gust gradient H (half the gust length), 9..107 m unless allow_any_length")
+        self.add_real("Fg", 0.0, causality=par, unit="1",
+                      description="flight-profile alleviation factor F_g; if <= 0 it is computed from MLW, MTOW, MZFW, Zmo")
+        self.add_real("MLW", 190000.0, causality=par, unit="kg", description="maximum landing weight (mass)")
+        self.add_real("MTOW", 260000.0, causality=par, unit="kg", description="maximum take-off weight (mass)")
+        self.add_real("MZFW", 180000.0, causality=par, unit="kg", description="maximum zero-fuel weight (mass)")
+        self.add_real("Zmo", 13100.0, causality=par, unit="m", description="maximum operating altitude Z_mo")
+        self.add_real("altitude", 10000.0, causality=par, unit="m",
+                      description="flight altitude (ISA geopotential), 0..18288 m for the CS-25 amplitude")
+        self.add_real("airspeed", 0.85 * 299.5, causality=par, unit="m/s",
+                      description="true airspeed U_inf: gust travel speed relative to the aircraft and EAS->TAS")
+        self.add_real("amplitude", 0.0, causality=par, unit="m/s",
+                      description="explicit design gust velocity (TAS); nonzero overrides the CS-25 value")
+        self.add_integer("direction", 1, description="gust direction: 1 = vertical (up-gust for U_ds > 0), 2 = lateral (+y)")
+        self.add_real("t_start", 1.0, causality=par, unit="s", description="time when the gust front reaches station 1")
+        self.add_boolean("allow_any_length", False, description="accept any H > 0 instead of the CS-25 range 9..107 m")
+        self.station_names = rt.names("station.x", n)
+        for i, (name, x) in enumerate(zip(self.station_names, default_station_positions(n)), start=1):
+            self.add_real(name, x, causality=par, unit="m",
+                          description=f"body x of gust station {i} relative to the CG (forward positive; station 1 most forward)")
+        self.add_real("gust.U_ds", 0.0, causality=out, unit="m/s", depends_on=(),
+                      description="design gust velocity used (TAS)")
+        self.w_names = rt.names("gust.w", n)
+        self.w_dot_names = rt.names("gust.w_dot", n)
+        self.v_names = rt.names("gust.v", n)
+        self.v_dot_names = rt.names("gust.v_dot", n)
+        for i in range(n):
+            self.add_real(self.w_names[i], 0.0, causality=out, unit="m/s", depends_on=(),
+                          description=f"vertical gust velocity at station {i + 1} (body z down: up-gust < 0)")
+        for i in range(n):
+            self.add_real(self.w_dot_names[i], 0.0, causality=out, unit="m/s2", depends_on=(),
+                          description=f"time rate of gust.w at station {i + 1}")
+        for i in range(n):
+            self.add_real(self.v_names[i], 0.0, causality=out, unit="m/s", depends_on=(),
+                          description=f"lateral gust velocity at station {i + 1} (along body +y)")
+        for i in range(n):
+            self.add_real(self.v_dot_names[i], 0.0, causality=out, unit="m/s2", depends_on=(),
+                          description=f"time rate of gust.v at station {i + 1}")
+        self.finish_registration()
+
+    # ----------------------------------------------------------------------------------------
+    def design_velocity(self) -> float:
+        """Design gust velocity (TAS, m/s) from the current parameters."""
+        v = self.values
+        if v["amplitude"] != 0.0:
+            return v["amplitude"]
+        fg = v["Fg"] if v["Fg"] > 0.0 else flight_profile_alleviation(v["MLW"], v["MTOW"], v["MZFW"], v["Zmo"])
+        return design_gust_velocity_tas(v["H"], fg, v["altitude"])
+
+    def check_parameters(self) -> None:
+        v = self.values
+        for name in ("H", "Fg", "MLW", "MTOW", "MZFW", "Zmo", "altitude", "airspeed", "amplitude",
+                     "t_start", *self.station_names):
+            rt.check_finite(name, v[name])
+        if v["H"] <= 0.0:
+            raise rt.ParameterError(f"'H' must be > 0, got {v['H']!r} m")
+        if not v["allow_any_length"] and not (H_MIN <= v["H"] <= H_MAX):
+            raise rt.ParameterError(f"'H' = {v['H']!r} m outside the CS-25 range [{H_MIN}, {H_MAX}] m "
+                                    "(set allow_any_length to accept it)")
+        if v["airspeed"] <= 0.0:
+            raise rt.ParameterError(f"'airspeed' must be > 0, got {v['airspeed']!r} m/s")
+        if v["direction"] not in (1, 2):
+            raise rt.ParameterError(f"'direction' must be 1 (vertical) or 2 (lateral), got {v['direction']!r}")
+        if v["Fg"] > 1.0:
+            raise rt.ParameterError(f"'Fg' must be <= 1, got {v['Fg']!r}")
+        x1 = v[self.station_names[0]]
+        for name in self.station_names[1:]:
+            if v[name] > x1:
+                raise rt.ParameterError(f"'{name}' = {v[name]!r} m lies ahead of station.x[1] = {x1!r} m "
+                                        "(station 1 must be the most forward)")
+        if v["amplitude"] == 0.0:
+            try:
+                self.u_ds = self.design_velocity()
+            except ValueError as exc:
+                raise rt.ParameterError(str(exc)) from None
+        else:
+            self.u_ds = v["amplitude"]
+
+    def start(self) -> None:
+        self.evaluate(self.time)
+
+    def advance(self, t: float, dt: float) -> None:
+        self.evaluate(t + dt)
+
+    def evaluate(self, t: float) -> None:
+        """Set every output to its value at time ``t``."""
+        v = self.values
+        h, speed, u_ds = v["H"], v["airspeed"], self.u_ds
+        vertical = v["direction"] == 1
+        x1 = v[self.station_names[0]]
+        front = speed * (t - v["t_start"])  # distance travelled by the front past station 1
+        v["gust.U_ds"] = u_ds
+        for i in range(self.n):
+            s = front - (x1 - v[self.station_names[i]])
+            u, du = one_minus_cosine(s, h, u_ds, speed)
+            if vertical:
+                v[self.w_names[i]], v[self.w_dot_names[i]] = 0.0 - u, 0.0 - du  # +0.0 outside the gust
+                v[self.v_names[i]], v[self.v_dot_names[i]] = 0.0, 0.0
+            else:
+                v[self.w_names[i]], v[self.w_dot_names[i]] = 0.0, 0.0
+                v[self.v_names[i]], v[self.v_dot_names[i]] = u, du
