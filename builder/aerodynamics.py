@@ -116,6 +116,17 @@ def steady_wake_influence(lattice: Lattice, wake: Wake, mach: float) -> tuple[np
     return base, tilt
 
 
+def real_matmul(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """a @ x for a real matrix a and a real or complex x, without promoting a to complex.
+
+    NumPy would copy a large real matrix to complex for every product with a complex vector;
+    multiplying the real and imaginary parts separately keeps the cost at two real products.
+    """
+    if np.iscomplexobj(x) and not np.iscomplexobj(a):
+        return a @ x.real + 1j * (a @ x.imag)
+    return a @ x
+
+
 class FluidShiftedSolver:
     """(A_ff − σI)⁻¹ and its adjoint for one complex or real shift σ (Woodbury identity).
 
@@ -124,6 +135,8 @@ class FluidShiftedSolver:
 
     def __init__(self, model: "AeroStateSpace", sigma: complex) -> None:
         self.sigma = sigma
+        self._count = model.solve_count
+        self._count["factorisations"] += 1
         dtype = complex if np.iscomplexobj(sigma) or complex(sigma).imag != 0 else float
         self.dtype = np.dtype(dtype)
         if self.dtype == float:
@@ -132,14 +145,15 @@ class FluidShiftedSolver:
         self._lu = spla.splu(m, permc_spec="NATURAL", diag_pivot_thresh=0.0)
         self._V = model.V
         self._X = self._lu_solve(model.E.toarray())                                # M⁻¹E
-        self._cap = la.lu_factor(np.eye(model.n_strips) - self._V @ self._X)     # I − V M⁻¹E
+        self._cap = la.lu_factor(np.eye(model.n_strips) - real_matmul(self._V, self._X))  # I − V M⁻¹E
         self._E = model.E
         self._Y: np.ndarray | None = None
 
     def solve(self, r: np.ndarray) -> np.ndarray:
         """x = (A_ff − σI)⁻¹ r for r of shape (n_f,) or (n_f, k)."""
+        self._count["solves"] += 1 if np.ndim(r) == 1 else np.shape(r)[1]
         y = self._lu_solve(r)
-        return y + self._X @ la.lu_solve(self._cap, self._V @ y)
+        return y + self._X @ la.lu_solve(self._cap, real_matmul(self._V, y))
 
     def _lu_solve(self, r: np.ndarray, trans: str = "N") -> np.ndarray:
         """M⁻¹ r (or M⁻ᴴ r), splitting a complex right-hand side when M is real."""
@@ -154,6 +168,7 @@ class FluidShiftedSolver:
         if self._Y is None:
             self._Y = self._lu_solve(self._V.T, trans="H")                          # M⁻ᴴVᴴ
         r = np.asarray(r)
+        self._count["adjoint_solves"] += 1 if r.ndim == 1 else r.shape[1]
         y = self._lu_solve(r, trans="H")
         return y + self._Y @ la.lu_solve(self._cap, self._X.conj().T @ r, trans=2)
 
@@ -187,6 +202,8 @@ class AeroStateSpace:
     loads_ops: LoadOperators
     rho: float
     speed: float
+    solve_count: dict[str, int] = field(default_factory=lambda: {"factorisations": 0, "solves": 0, "adjoint_solves": 0})
+    """Linearised frequency-domain (LFD) solves done so far, counted per right-hand side."""
 
     @property
     def n_fluid(self) -> int:
@@ -198,11 +215,11 @@ class AeroStateSpace:
 
     def apply_ff(self, x: np.ndarray) -> np.ndarray:
         """A_ff x."""
-        return self.D @ x - self.E @ (self.V @ x)
+        return self.D @ x - self.E @ real_matmul(self.V, x)
 
     def apply_ff_adjoint(self, y: np.ndarray) -> np.ndarray:
         """A_ffᴴ y (A_ff is real)."""
-        return self.D.T @ y - self.V.T @ (self.E.T @ y)
+        return self.D.T @ y - real_matmul(self.V.T, self.E.T @ y)
 
     def gust_input(self, direction: str, u: np.ndarray) -> np.ndarray:
         """B_g u for gust samples u at the collocation points, (n_b,) or (n_b, k)."""
@@ -216,7 +233,7 @@ class AeroStateSpace:
               direction: str | None = None, u: np.ndarray | None = None,
               u_dot: np.ndarray | None = None) -> np.ndarray:
         """Load perturbation f (6,) or (6, k) for given fluid state, motion and gust."""
-        f = self.C_w @ w_f + self.D_a @ a + self.D_adot @ a_dot
+        f = real_matmul(self.C_w, w_f) + self.D_a @ a + self.D_adot @ a_dot
         if direction is not None:
             g = self.gusts[direction]
             f = f + g.load @ u + g.load_rate @ u_dot

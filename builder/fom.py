@@ -25,7 +25,7 @@ import scipy.linalg as la
 import scipy.sparse.linalg as spla
 
 from .aerodynamics import (AeroStateSpace, FluidShiftedSolver, SteadySolver, linearise,
-                           stability_to_body)
+                           real_matmul, stability_to_body)
 from .aircraft import Aircraft, load_aircraft
 from .atmosphere import isa
 from .influence import compute_influence
@@ -61,12 +61,13 @@ class FullOrderModel:
         k_rate = la.block_diag(-self.R_bs, self.R_bs)               # ΔV −= R_bs ẋ_t, ω = R_bs ϑ̇
         self.K_eta, self.K_rate = k_eta @ T, k_rate @ T
         thrust_s = np.array([self.trim.thrust, 0.0, 0.0])
-        self.K_rot = attitude_stiffness(self.trim.aero_force_s, thrust_s)
+        self.K_rot = attitude_stiffness(self.trim.aero_force_s, thrust_s, alpha)
         a = self.aero
         TR = T.T @ self.R6
         m_e = np.eye(6) - TR @ a.D_adot @ self.K_rate
         self.G = np.linalg.inv(m_e)                                  # 6 × 6
-        self.A_fr = a.B_a @ np.hstack([self.K_eta, self.K_rate])    # n_f × 12
+        self.K_motion = np.hstack([self.K_eta, self.K_rate])         # a = K_motion w_r (6 × 12)
+        self.A_fr = a.B_a @ self.K_motion                            # n_f × 12
         self.A_rf = np.vstack([np.zeros((6, self.n_fluid)), self.G @ TR @ a.C_w])
         stiff = TR @ a.D_a @ self.K_eta + T.T @ self.K_rot @ T
         damp = TR @ (a.D_a @ self.K_rate + a.D_adot @ self.K_eta)
@@ -89,14 +90,14 @@ class FullOrderModel:
     def apply(self, w: np.ndarray) -> np.ndarray:
         """A w for w of shape (n,) or (n, k)."""
         wf, wr = w[:self.n_fluid], w[self.n_fluid:]
-        return np.concatenate([self.aero.apply_ff(wf) + self.A_fr @ wr,
-                               self.A_rf @ wf + self.A_rr @ wr], axis=0)
+        return np.concatenate([self.aero.apply_ff(wf) + real_matmul(self.A_fr, wr),
+                               real_matmul(self.A_rf, wf) + self.A_rr @ wr], axis=0)
 
     def apply_adjoint(self, y: np.ndarray) -> np.ndarray:
         """Aᴴ y (A is real)."""
         yf, yr = y[:self.n_fluid], y[self.n_fluid:]
-        return np.concatenate([self.aero.apply_ff_adjoint(yf) + self.A_rf.T @ yr,
-                               self.A_fr.T @ yf + self.A_rr.T @ yr], axis=0)
+        return np.concatenate([self.aero.apply_ff_adjoint(yf) + real_matmul(self.A_rf.T, yr),
+                               real_matmul(self.A_fr.T, yf) + self.A_rr.T @ yr], axis=0)
 
     def shifted_fluid(self, sigma: complex) -> FluidShiftedSolver:
         """(A_ff − σI)⁻¹ and adjoint, factorised once for σ."""
@@ -105,6 +106,19 @@ class FullOrderModel:
     def shifted(self, sigma: complex) -> "CoupledShiftedSolver":
         """(A − σI)⁻¹ and adjoint by block elimination on the rigid-body Schur complement."""
         return CoupledShiftedSolver(self, sigma)
+
+    def motion_excitation(self) -> tuple[np.ndarray, np.ndarray]:
+        """(F, K) with A_fr = F K: the fluid sees the rigid-body state through few kinematic inputs.
+
+        F = B_a (n_f × 6: relative-wind perturbation and body rates), K = K_motion (6 × 12), so
+        (A_ff − λI)⁻¹ A_fr costs six LFD solves (the paper: one per rigid-body mode, Eq. 8).
+        """
+        return self.aero.B_a, self.K_motion
+
+    @property
+    def A_rr_kinematic(self) -> np.ndarray:
+        """In-vacuo rigid-body kinematics [[0, I], [0, 0]]: the part of A_rr that is not aerodynamic."""
+        return np.block([[np.zeros((6, 6)), np.eye(6)], [np.zeros((6, 6)), np.zeros((6, 6))]])
 
     # ----- gust input --------------------------------------------------------------------
     def gust_points(self) -> np.ndarray:
@@ -195,7 +209,7 @@ class CoupledShiftedSolver:
         """x = (A − σI)⁻¹ r."""
         n_f = self.fom.n_fluid
         yf = self.fluid.solve(r[:n_f])
-        xr = la.lu_solve(self._lu, r[n_f:] - self.fom.A_rf @ yf)
+        xr = la.lu_solve(self._lu, r[n_f:] - real_matmul(self.fom.A_rf, yf))
         return np.concatenate([yf - self._Zf @ xr, xr], axis=0)
 
     def solve_adjoint(self, r: np.ndarray) -> np.ndarray:
@@ -204,7 +218,7 @@ class CoupledShiftedSolver:
         if self._Zr is None:
             self._Zr = self.fluid.solve_adjoint(self.fom.A_rf.T)    # (A_ff − σ)⁻ᴴ A_rfᴴ
         yf = self.fluid.solve_adjoint(r[:n_f])
-        xr = la.lu_solve(self._lu, r[n_f:] - self.fom.A_fr.T @ yf, trans=2)
+        xr = la.lu_solve(self._lu, r[n_f:] - real_matmul(self.fom.A_fr.T, yf), trans=2)
         return np.concatenate([yf - self._Zr @ xr, xr], axis=0)
 
 

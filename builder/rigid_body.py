@@ -15,7 +15,8 @@ T = (ΥᵀΥ)⁻¹ΥᵀΞ (:func:`physical_transform`).
 External forces f_e (paper Eq. 2): gravity is constant in this frame and thrust (horizontal,
 equal to trim drag, through the CG) turns only with the heading ψ, so the only attitude terms
 are the trimmed aerodynamic loads turning with the body (the paper's ∂f_a/∂o term),
-ΔF = ϑ × F₀, and the thrust turning with heading, ΔT = ψ e_z × T₀ (trimmed moments are zero).
+ΔF = ϑ × F₀, and the thrust turning with the azimuth of the body axis, ΔT = (ψ + φ tan α₀) e_z × T₀
+(trimmed moments are zero).
 """
 from __future__ import annotations
 
@@ -94,9 +95,17 @@ def rigid_body(mass: float, inertia_body: np.ndarray, R_sb: np.ndarray, modes: s
     return RigidBody(mass, j_s, T)
 
 
-def attitude_stiffness(aero_force0_s: np.ndarray, thrust0_s: np.ndarray) -> np.ndarray:
-    """K_rot (6×6 on χ): ΔF = ϑ × F₀ (aero loads turn with the body) + ψ e_z × T₀ (thrust with heading)."""
+def attitude_stiffness(aero_force0_s: np.ndarray, thrust0_s: np.ndarray, alpha0: float) -> np.ndarray:
+    """K_rot (6×6 on χ): ΔF = ϑ × F₀ (aero loads turn with the body) + Δψ_b e_z × T₀.
+
+    Thrust stays horizontal and points along the azimuth of the body x axis. With the body
+    pitched up by α₀, that azimuth changes by ψ under a heading rotation and by φ tan α₀ under a
+    roll about the flight path (x_b = R_x(φ)(cos α₀, 0, −sin α₀) gains a y component
+    φ sin α₀), so Δψ_b = ψ + φ tan α₀ — as the nonlinear 6-DOF model, which uses the Euler yaw.
+    """
     k = np.zeros((6, 6))
     k[:3, 3:] = -skew(aero_force0_s)
-    k[:3, 5] += np.cross(np.array([0.0, 0.0, 1.0]), thrust0_s)
+    turn = np.cross(np.array([0.0, 0.0, 1.0]), thrust0_s)
+    k[:3, 5] += turn
+    k[:3, 3] += np.tan(alpha0) * turn
     return k

@@ -71,7 +71,7 @@ class Trace:
             writer.writerows(np.char.mod("%.12e", data).tolist())
 
 
-def _trace_layout() -> tuple[list[str], dict[str, str]]:
+def trace_layout() -> tuple[list[str], dict[str, str]]:
     units = {}
     for name, unit in zip(CHI_NAMES, ("m", "m", "m", "rad", "rad", "rad")):
         units[name] = unit
@@ -104,7 +104,7 @@ def simulate_fom(fom: FullOrderModel, t_end: float, dt: float, *, gust: Travelli
         u, du = gust_at(t)
         return fom.gust_input(direction, u, du)
 
-    names, units = _trace_layout()
+    names, units = trace_layout()
     data = np.zeros((n_steps + 1, len(names)))
 
     def record(n: int, t: float, w: np.ndarray, b: np.ndarray) -> None:

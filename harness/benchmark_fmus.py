@@ -46,7 +46,6 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from builder.fmu_export import build_flight_dynamics, build_gust_generator
-from fmus import _fmu_runtime  # noqa: F401  (import check: the FMU sources are importable)
 
 DEFAULT_STEPS = 2000
 DEFAULT_WARMUP = 100

@@ -1,0 +1,282 @@
+"""Operator-based identification of the flight-dynamics eigenmodes (paper Section 2.2).
+
+Steps (DESIGN §4):
+
+1. GAF samples Q(iω_j) (42 LFD solves; :mod:`builder.gaf`), or Q(0) alone for the exact variant.
+2. Initial guesses: eig(A_rr⁰ + 0.15 Q(0)); the four roots at the origin are set aside (step 5).
+3. Tracing of the direct problem (Eq. 22 / 17) and of the adjoint problem (Eq. 19) from β = 0.15
+   to 1 (:mod:`builder.tracing`), non-negative frequencies only; conjugates appended.
+4. Fluid parts (Eq. 18): φ_f = −(A_ff − λI)⁻¹ A_fr φ_r and ψ_f = −(A_ff − λI)⁻ᴴ A_rfᴴ ψ_r, with
+   Re λ = 0 in the p-k variant (consistent with its aerodynamics, as the paper) and the traced λ
+   in the others.
+5. The roots at the origin (absolute translations x, y, z and the heading ψ) are not all
+   semi-simple: heading and lateral position form a Jordan chain (a heading change with the
+   speed kept makes y grow linearly), so at λ = 0 a left and a right eigenvector can be
+   orthogonal and Eq. (11) cannot hold for them. We therefore take, on both sides, a basis of
+   the whole *generalised* eigenspace at 0 — null vectors and chain vectors of A and of Aᴴ,
+   built from the exact Schur complement S(0) by block elimination
+   (:func:`_generalised_null_space`) — and make this 4 × 4 block bi-orthonormal,
+   Ψ₀ ← Ψ₀ (Ψ₀ᴴΦ₀)⁻ᴴ. The block is invariant under A (AΦ₀ = Φ₀J₀, J₀ nilpotent,
+   checked), so the ROM keeps the neutral translations and heading exactly; Ψ₀ᴴAΦ₀ is then not
+   diagonal but a nilpotent 4 × 4 block (the paper saw "small real numbers around the origin").
+6. Scaling (Eq. 11): ⟨φ, φ⟩ = 1, ⟨ψ, φ⟩ = 1; bi-orthonormality (Eq. 16) of these vectors is
+   measured (it is only as good as the eigenvectors: near-defective roots such as the spiral,
+   0.005 from the origin's Jordan chain, have sensitive left vectors), then enforced exactly by
+   Ψ ← Ψ(ΦᴴΨ)⁻¹, which leaves span(Ψ) — and so the projected ROM of Eq. 13 — unchanged.
+7. Check against shift-invert Arnoldi on the full coupled A at each traced λ.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as la
+
+from .flight_modes import FlightMode, classify
+from .fom import FullOrderModel, N_RIGID
+from .gaf import SampledGAF, gaf, sample_gaf
+from .tracing import BETA_START, TracedMode, TracingError, exact_q, interpolated_q, pk_q, trace
+
+N_ORIGIN = 4
+VARIANTS = ("interpolated", "pk", "exact")
+COMPONENT_NAMES = ("u", "v", "w", "phi", "theta", "psi")
+
+
+@dataclass
+class IdentifiedMode:
+    """One identified eigenpair of the coupled A."""
+
+    mode: FlightMode
+    eigenvalue: complex
+    phi: np.ndarray            # full right eigenvector (n,)
+    psi: np.ndarray            # full left eigenvector (n,)
+    arnoldi_eigenvalue: complex | None = None
+    rel_error: float | None = None
+    residual: float | None = None       # ‖Aφ − λφ‖/‖φ‖
+    dominant: str = ""
+    traced: TracedMode | None = None
+
+
+@dataclass
+class Identification:
+    """Result of the identification: modes, bases Φ, Ψ and bookkeeping."""
+
+    variant: str
+    modes: list[IdentifiedMode]
+    Phi: np.ndarray            # (n, 12) right basis, Eq. 10
+    Psi: np.ndarray            # (n, 12) left basis
+    origin_block: np.ndarray   # Ψ₀ᴴ A Φ₀ (4 × 4)
+    origin_invariance: float   # ‖AΦ₀ − Φ₀ Ψ₀ᴴAΦ₀‖ / ‖A_rr‖
+    bi_orthonormality_error_raw: float   # max|ΨᴴΦ − I| of the scaled eigenvectors (Eq. 11, 16)
+    bi_orthonormality_error: float       # after Ψ ← Ψ(ΦᴴΨ)⁻¹ (span(Ψ), hence the ROM, unchanged)
+    lfd_solves: dict[str, int]
+    seconds: float
+    gaf: SampledGAF | None = None
+    paths: list[TracedMode] = field(default_factory=list)
+
+    def table(self) -> list[dict]:
+        rows = []
+        for m in self.modes:
+            fm = m.mode
+            half = (np.log(2) / abs(m.eigenvalue.real)) if abs(m.eigenvalue.real) > 1e-12 else None
+            rows.append({
+                "name": fm.name, "eigenvalue_re": m.eigenvalue.real, "eigenvalue_im": m.eigenvalue.imag,
+                "arnoldi_eigenvalue_re": None if m.arnoldi_eigenvalue is None else m.arnoldi_eigenvalue.real,
+                "arnoldi_eigenvalue_im": None if m.arnoldi_eigenvalue is None else m.arnoldi_eigenvalue.imag,
+                "rel_error": m.rel_error, "residual": m.residual, "omega_n": fm.omega_n, "zeta": fm.zeta,
+                "period_s": fm.period,
+                "time_to_half_s": half if m.eigenvalue.real < 0 else None,
+                "time_to_double_s": half if m.eigenvalue.real > 0 else None,
+                "dominant": m.dominant,
+            })
+        return rows
+
+
+def _count(fom: FullOrderModel) -> dict[str, int]:
+    return dict(fom.aero.solve_count)
+
+
+def _diff(after: dict[str, int], before: dict[str, int]) -> dict[str, int]:
+    return {k: after[k] - before[k] for k in after}
+
+
+def initial_guesses(a0: np.ndarray, q0: np.ndarray) -> tuple[list, list, np.ndarray]:
+    """Direct and adjoint starts from eig(A_rr⁰ + β₀ Q(0)), non-negative frequencies, origin removed."""
+    m = a0 + BETA_START * q0
+    vals, vl, vr = la.eig(m, left=True, right=True)
+    order = np.argsort(np.abs(vals))
+    origin, rest = order[:N_ORIGIN], order[N_ORIGIN:]
+    scale = max(1.0, np.abs(vals).max())
+    # defective roots scatter by ~√ε around 0; require a clear gap to the slowest flight mode
+    if np.abs(vals[origin]).max() > 1e-5 * scale or np.abs(vals[rest]).min() < 100 * np.abs(vals[origin]).max():
+        raise TracingError("cannot separate the four roots at the origin from the flight modes in "
+                           f"eig(A_rr0 + {BETA_START} Q(0)): smallest |lambda| {np.sort(np.abs(vals))[:6]}")
+    keep = [i for i in rest if vals[i].imag >= -1e-12 * scale]
+    keep = [i for i in keep if not (abs(vals[i].imag) <= 1e-12 * scale and
+                                    any(abs(vals[j] - vals[i]) < 1e-12 and j < i for j in keep))]
+    direct = [(complex(vals[i].real, max(vals[i].imag, 0.0)), vr[:, i]) for i in keep]
+    adjoint = [(complex(vals[i].real, max(vals[i].imag, 0.0)), vl[:, i].conj()) for i in keep]
+    return direct, adjoint, vals
+
+
+def _real_vector(v: np.ndarray) -> np.ndarray:
+    """The real vector along a complex multiple of a (nearly) real vector."""
+    k = int(np.argmax(np.abs(v)))
+    return (v * np.exp(-1j * np.angle(v[k]))).real.astype(complex)
+
+
+def null_space(mat: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
+    """Orthonormal basis of the numerical null space (singular values below rtol·σ_max)."""
+    _, sv, vh = la.svd(mat)
+    rank = int(np.sum(sv > rtol * sv[0]))
+    return vh[rank:].conj().T
+
+
+def _generalised_null_space(s0: np.ndarray, apply_inv, a_fr: np.ndarray, a_rf: np.ndarray,
+                            n_total: int) -> np.ndarray:
+    """Basis (n × d) of the generalised null space of A = [[A_ff, A_fr], [A_rf, A_rr]].
+
+    Null vectors: w = (−A_ff⁻¹A_fr v, v) with S(0) v = 0, S(0) = A_rr − A_rf A_ff⁻¹ A_fr. Chain
+    vectors w′ with A w′ = W₁c: S(0) w′_r = R c, R = W₁,r − A_rf A_ff⁻¹ W₁,f, solvable for the c
+    with L₁ᴴ R c = 0 (L₁: left null vectors of S(0)), and w′_f = A_ff⁻¹ (W₁,f c − A_fr w′_r).
+    Chains longer than two do not arise for rigid-body translations and heading; if the
+    dimension found is not ``n_total`` this raises.
+    """
+    n1 = null_space(s0)
+    w1_f = -apply_inv(a_fr @ n1)
+    basis = [np.vstack([w1_f, n1])]
+    l1 = null_space(s0.conj().T)
+    r = n1 - a_rf @ apply_inv(w1_f)
+    cs = null_space(l1.conj().T @ r) if l1.size else np.zeros((n1.shape[1], 0))
+    if cs.shape[1]:
+        rhs = r @ cs
+        w2_r = la.lstsq(s0, rhs)[0]
+        w2_f = apply_inv(w1_f @ cs - a_fr @ w2_r)
+        basis.append(np.vstack([w2_f, w2_r]))
+    out = np.hstack(basis)
+    if out.shape[1] != n_total:
+        raise TracingError(f"the generalised eigenspace at the origin has dimension {out.shape[1]}, "
+                           f"expected {n_total} (translations x, y, z and heading)")
+    return out
+
+
+def origin_bases(fom: FullOrderModel, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Right and left bases (n × 4) of the generalised eigenspace at λ = 0 (module docstring, 5)."""
+    s0 = fom.A_rr_kinematic + q0                              # exact S(0): A_rr − A_rf A_ff⁻¹ A_fr
+    solver = fom.shifted_fluid(0.0)
+    phi = _generalised_null_space(s0, solver.solve, fom.A_fr, fom.A_rf, N_ORIGIN)
+    psi = _generalised_null_space(s0.conj().T, solver.solve_adjoint, fom.A_rf.conj().T, fom.A_fr.conj().T, N_ORIGIN)
+    psi = psi @ np.linalg.inv(phi.conj().T @ psi)              # Ψ₀ᴴ Φ₀ = I
+    return phi, psi
+
+
+def fluid_parts(fom: FullOrderModel, lam: complex, phi_r: np.ndarray, psi_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (18) and its adjoint: full right and left eigenvectors at λ (2 LFD solves)."""
+    solver = fom.shifted_fluid(lam)
+    phi_f = -solver.solve(fom.A_fr @ phi_r)
+    psi_f = -solver.solve_adjoint(fom.A_rf.conj().T @ psi_r)
+    return np.concatenate([phi_f, phi_r]), np.concatenate([psi_f, psi_r])
+
+
+def dominant_components(fom: FullOrderModel, w_r: np.ndarray, lam: complex) -> str:
+    """The physical quantities carrying most of a mode: (u, v, w)/U∞ and (φ, θ, ψ)."""
+    chi, chi_dot = fom.rigid.T @ w_r[:6], fom.rigid.T @ w_r[6:]
+    c = np.abs(np.concatenate([chi_dot[:3] / fom.speed, chi[3:]]))
+    if c.max() == 0:
+        c = np.abs(chi)
+    share = c / c.max()
+    return ", ".join(f"{COMPONENT_NAMES[i]}" for i in np.argsort(-share) if share[i] >= 0.3)
+
+
+def identify(fom: FullOrderModel, variant: str = "interpolated", *, check: bool = True,
+             progress=None) -> Identification:
+    """Identify the 12 flight-dynamics eigenpairs of the coupled A (module docstring)."""
+    if variant not in VARIANTS:
+        raise ValueError(f"identification variant must be one of {VARIANTS} (got '{variant}')")
+    say = progress or (lambda _m: None)
+    t0 = time.perf_counter()
+    c0 = _count(fom)
+    a0 = fom.A_rr_kinematic
+    sampled = None
+    if variant in ("interpolated", "pk"):
+        say("GAF samples (Eq. 8)")
+        sampled = sample_gaf(fom)
+        q0 = sampled.Q[0]
+        q_fn = interpolated_q(sampled) if variant == "interpolated" else pk_q(sampled)
+    else:
+        q0 = gaf(fom, 0.0)[0]
+        q_fn = exact_q(fom)
+    c_gaf = _count(fom)
+    direct0, adjoint0, _ = initial_guesses(a0, q0)
+    say(f"tracing {len(direct0)} modes over beta (direct, Eq. 22)")
+    direct = trace(q_fn, a0, direct0)
+    say("tracing the adjoint problem (Eq. 19)")
+    adjoint = trace(q_fn, a0, adjoint0, transpose=True)
+    c_trace = _count(fom)
+    say("eigenvector fluid parts (Eq. 18) and the origin block")
+    cols_phi, cols_psi, lams, wrs = [], [], [], []
+    for d, a, (lam_start, _) in zip(direct, adjoint, direct0):
+        if abs(d.eigenvalue - a.eigenvalue) > 1e-8 * max(1.0, abs(d.eigenvalue)):
+            raise TracingError(f"mode {d.index}: direct and adjoint tracing ended at different eigenvalues "
+                               f"{d.eigenvalue:.8g} and {a.eigenvalue:.8g}")
+        lam = d.eigenvalue
+        phi_r, psi_r = d.vector, a.vector.conj()
+        if lam_start.imag == 0.0 or abs(lam.imag) <= 1e-9 * abs(lam):   # a real root stays real
+            lam = complex(lam.real, 0.0)
+            phi_r = _real_vector(phi_r)
+            psi_r = _real_vector(psi_r)
+        lam_fluid = 1j * lam.imag if variant == "pk" else lam             # pk: Re λ = 0, as the paper
+        phi, psi = fluid_parts(fom, lam_fluid, phi_r, psi_r)
+        phi = phi / np.linalg.norm(phi)                                  # Eq. 11: ⟨φ, φ⟩ = 1
+        psi = psi / np.conj(np.vdot(psi, phi))                           #         ⟨ψ, φ⟩ = 1
+        pairs = [(lam, phi, psi)]
+        if lam.imag > 1e-10 * max(1.0, abs(lam)):
+            pairs.append((lam.conjugate(), phi.conj(), psi.conj()))
+        for lm, ph, ps in pairs:
+            lams.append(lm)
+            cols_phi.append(ph)
+            cols_psi.append(ps)
+            wrs.append(ph[fom.n_fluid:])
+    phi0, psi0 = origin_bases(fom, q0)
+    c_vec = _count(fom)
+    Phi = np.column_stack(cols_phi + [phi0[:, i] for i in range(N_ORIGIN)])
+    Psi = np.column_stack(cols_psi + [psi0[:, i] for i in range(N_ORIGIN)])
+    eye = np.eye(Phi.shape[1])
+    biorth_raw = float(np.max(np.abs(Psi.conj().T @ Phi - eye)))
+    Psi = Psi @ np.linalg.inv(Phi.conj().T @ Psi)
+    biorth = float(np.max(np.abs(Psi.conj().T @ Phi - eye)))
+    a_phi0 = fom.apply(phi0)
+    block = psi0.conj().T @ a_phi0
+    invariance = float(np.linalg.norm(a_phi0 - phi0 @ block) / max(np.linalg.norm(fom.A_rr), 1.0))
+    all_lams = np.array(lams + [0.0] * N_ORIGIN, complex)
+    all_wr = np.array(wrs + [phi0[fom.n_fluid:, i] for i in range(N_ORIGIN)])
+    named = classify(fom, all_lams, all_wr)
+    modes = []
+    traced_by_lambda = {complex(d.eigenvalue): d for d in direct}
+    for j, (lam, fm) in enumerate(zip(all_lams, named)):
+        modes.append(IdentifiedMode(fm, complex(lam), Phi[:, j], Psi[:, j],
+                                    dominant=dominant_components(fom, all_wr[j], lam),
+                                    traced=traced_by_lambda.get(complex(lam))))
+    seconds = time.perf_counter() - t0
+    if check:
+        say("check against shift-invert Arnoldi on the coupled A")
+        for m in modes:
+            if abs(m.eigenvalue) == 0.0:
+                continue
+            vals, _ = fom.eigs_near(m.eigenvalue + 1e-9j, k=1)
+            m.arnoldi_eigenvalue = complex(vals[0])
+            m.rel_error = float(abs(m.eigenvalue - vals[0]) / abs(vals[0]))
+            m.residual = float(np.linalg.norm(fom.apply(m.phi) - m.eigenvalue * m.phi) / np.linalg.norm(m.phi))
+    c_end = _count(fom)
+    solves = {
+        "gaf": c_gaf["solves"] - c0["solves"],
+        "tracing": (c_trace["solves"] - c_gaf["solves"]) + (c_trace["adjoint_solves"] - c_gaf["adjoint_solves"]),
+        "eigenvectors": (c_vec["solves"] - c_trace["solves"]) + (c_vec["adjoint_solves"] - c_trace["adjoint_solves"]),
+    }
+    solves["total"] = solves["gaf"] + solves["tracing"] + solves["eigenvectors"]
+    solves["arnoldi_check"] = (c_end["solves"] - c_vec["solves"]) + (c_end["adjoint_solves"] - c_vec["adjoint_solves"])
+    order = np.argsort([-abs(m.eigenvalue) for m in modes], kind="stable")
+    modes = [modes[i] for i in order]
+    return Identification(variant, modes, Phi[:, order], Psi[:, order], block, invariance, biorth_raw, biorth,
+                          solves, seconds, sampled, direct)
