@@ -2,6 +2,7 @@
 
     gustrom fom      [--aircraft FILE|default] [--preset coarse|default|fine] [--json]
     gustrom verify   [--json] [--plots DIR] [--preset-fom default]
+    gustrom identify [--aircraft …] [--preset …] [--variant interpolated|pk|exact] [--json] [--plots DIR]
     gustrom simulate [--aircraft …] [--preset …] [--gust-H M] [--amplitude M/S] [--direction vertical|lateral]
                      [--pitch-deg DEG] [--t-end S] [--dt S] --out FILE.csv
 """
@@ -109,6 +110,42 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_identify(args: argparse.Namespace) -> int:
+    from .fom import assemble
+    from .identification import identify, plot_gaf, plot_paths, summary
+    from .tracing import TracingError
+    fom = assemble(args.aircraft, args.preset)
+    say = (lambda m: None) if args.json else (lambda m: print(f"[identify] {m} ...", file=sys.stderr, flush=True))
+    try:
+        idn = identify(fom, args.variant, progress=say)
+    except TracingError as exc:
+        print(f"gustrom identify: tracing failed: {exc}", file=sys.stderr)
+        return 3
+    if args.plots:
+        out = Path(args.plots)
+        out.mkdir(parents=True, exist_ok=True)
+        plot_gaf(fom, idn, out)
+        plot_paths(idn, out)
+    data = summary(idn)
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return 0
+    print(f"{fom.aircraft.name} — preset {fom.aircraft.preset}, variant {idn.variant}")
+    print(f"{'mode':20s} {'eigenvalue':>26s} {'Arnoldi rel. error':>18s} {'omega_n':>8s} {'zeta':>7s} "
+          f"{'period/t_half':>13s}  dominant")
+    for r in data["modes"]:
+        t = r["period_s"] or r["time_to_half_s"] or r["time_to_double_s"]
+        err = "" if r["rel_error"] is None else f"{r['rel_error']:.2e}"
+        print(f"{r['name']:20s} {r['eigenvalue_re']:+12.6f} {r['eigenvalue_im']:+12.6f}j {err:>18s} "
+              f"{r['omega_n']:8.4f} {r['zeta']:7.3f} {'' if t is None else f'{t:13.2f}'}  {r['dominant']}")
+    print(f"bi-orthonormality |PsiH Phi - I|: {data['bi_orthonormality_error']:.2e} "
+          f"(eigenvectors as computed: {data['bi_orthonormality_error_raw']:.2e})")
+    s = data["lfd_solves"]
+    print(f"cost: {s['total']} LFD solves (GAF {s['gaf']}, tracing {s['tracing']}, eigenvectors {s['eigenvectors']}), "
+          f"{data['seconds']:.2f} s; Arnoldi check {s['arnoldi_check']} more")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gustrom", description="Gust-load reduced-order models of free-flying aircraft")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -121,6 +158,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", help="write comparison plots (PNG) into this folder")
     p.add_argument("--preset-fom", default="default", help="preset of the aircraft for the flight-dynamics check")
     p.set_defaults(func=cmd_verify)
+    p = sub.add_parser("identify", help="operator-based identification of the flight-dynamics eigenmodes")
+    _aircraft_args(p)
+    p.add_argument("--variant", default="interpolated", choices=["interpolated", "pk", "exact"],
+                   help="GAF interpolation continued to complex λ (default), the paper's p-k, or exact Schur complement")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--plots", help="write the GAF (Fig. 4) and eigenvalue-path (Fig. 5) plots into this folder")
+    p.set_defaults(func=cmd_identify)
     p = sub.add_parser("simulate", help="time-domain FOM run (1-cos gust and/or pitch disturbance) to CSV")
     _aircraft_args(p)
     p.add_argument("--gust-H", type=float, help="1-cos gust gradient distance H, m (gust length 2H)")

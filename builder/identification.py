@@ -41,6 +41,7 @@ from .tracing import BETA_START, TracedMode, TracingError, exact_q, interpolated
 N_ORIGIN = 4
 VARIANTS = ("interpolated", "pk", "exact")
 COMPONENT_NAMES = ("u", "v", "w", "phi", "theta", "psi")
+POSITION_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 
 
 @dataclass
@@ -180,13 +181,18 @@ def fluid_parts(fom: FullOrderModel, lam: complex, phi_r: np.ndarray, psi_r: np.
 
 
 def dominant_components(fom: FullOrderModel, w_r: np.ndarray, lam: complex) -> str:
-    """The physical quantities carrying most of a mode: (u, v, w)/U∞ and (φ, θ, ψ)."""
+    """The physical quantities carrying most of a mode.
+
+    Flight modes: (u, v, w)/U∞ and (φ, θ, ψ); roots at the origin: (x, y, z)/c_ref and (φ, θ, ψ)
+    of the displacement (with ẏ for the heading chain).
+    """
     chi, chi_dot = fom.rigid.T @ w_r[:6], fom.rigid.T @ w_r[6:]
-    c = np.abs(np.concatenate([chi_dot[:3] / fom.speed, chi[3:]]))
-    if c.max() == 0:
-        c = np.abs(chi)
+    if abs(lam) > 0:
+        c, names = np.abs(np.concatenate([chi_dot[:3] / fom.speed, chi[3:]])), COMPONENT_NAMES
+    else:
+        c, names = np.abs(np.concatenate([chi[:3] / fom.aircraft.reference.c_ref, chi[3:]])), POSITION_NAMES
     share = c / c.max()
-    return ", ".join(f"{COMPONENT_NAMES[i]}" for i in np.argsort(-share) if share[i] >= 0.3)
+    return ", ".join(f"{names[i]}" for i in np.argsort(-share) if share[i] >= 0.3)
 
 
 def identify(fom: FullOrderModel, variant: str = "interpolated", *, check: bool = True,
@@ -215,7 +221,7 @@ def identify(fom: FullOrderModel, variant: str = "interpolated", *, check: bool 
     adjoint = trace(q_fn, a0, adjoint0, transpose=True)
     c_trace = _count(fom)
     say("eigenvector fluid parts (Eq. 18) and the origin block")
-    cols_phi, cols_psi, lams, wrs = [], [], [], []
+    cols_phi, cols_psi, lams, wrs, sources = [], [], [], [], []
     for d, a, (lam_start, _) in zip(direct, adjoint, direct0):
         if abs(d.eigenvalue - a.eigenvalue) > 1e-8 * max(1.0, abs(d.eigenvalue)):
             raise TracingError(f"mode {d.index}: direct and adjoint tracing ended at different eigenvalues "
@@ -234,6 +240,7 @@ def identify(fom: FullOrderModel, variant: str = "interpolated", *, check: bool 
         if lam.imag > 1e-10 * max(1.0, abs(lam)):
             pairs.append((lam.conjugate(), phi.conj(), psi.conj()))
         for lm, ph, ps in pairs:
+            sources.append(d)
             lams.append(lm)
             cols_phi.append(ph)
             cols_psi.append(ps)
@@ -253,11 +260,10 @@ def identify(fom: FullOrderModel, variant: str = "interpolated", *, check: bool 
     all_wr = np.array(wrs + [phi0[fom.n_fluid:, i] for i in range(N_ORIGIN)])
     named = classify(fom, all_lams, all_wr)
     modes = []
-    traced_by_lambda = {complex(d.eigenvalue): d for d in direct}
+    sources += [None] * N_ORIGIN
     for j, (lam, fm) in enumerate(zip(all_lams, named)):
         modes.append(IdentifiedMode(fm, complex(lam), Phi[:, j], Psi[:, j],
-                                    dominant=dominant_components(fom, all_wr[j], lam),
-                                    traced=traced_by_lambda.get(complex(lam))))
+                                    dominant=dominant_components(fom, all_wr[j], lam), traced=sources[j]))
     seconds = time.perf_counter() - t0
     if check:
         say("check against shift-invert Arnoldi on the coupled A")
@@ -280,3 +286,67 @@ def identify(fom: FullOrderModel, variant: str = "interpolated", *, check: bool 
     modes = [modes[i] for i in order]
     return Identification(variant, modes, Phi[:, order], Psi[:, order], block, invariance, biorth_raw, biorth,
                           solves, seconds, sampled, direct)
+
+
+def summary(idn: Identification) -> dict:
+    """JSON-ready summary (`gustrom identify --json`)."""
+    return {
+        "variant": idn.variant,
+        "modes": idn.table(),
+        "bi_orthonormality_error": idn.bi_orthonormality_error,
+        "bi_orthonormality_error_raw": idn.bi_orthonormality_error_raw,
+        "origin_block_invariance": idn.origin_invariance,
+        "lfd_solves": idn.lfd_solves,
+        "seconds": idn.seconds,
+    }
+
+
+def plot_gaf(fom: FullOrderModel, idn: Identification, out) -> None:
+    """Paper Fig. 4: |Q| and phase of two GAF entries in physical axes against k."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from .gaf import physical_gaf, reduced_frequency
+    sampled = idn.gaf or sample_gaf(fom)
+    w = np.linspace(0.0, sampled.omega_max, 200)
+    entries = (((2, 4), "vertical force due to pitch  [N/rad]"), ((4, 4), "pitching moment due to pitch  [N m/rad]"))
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    for col, ((i, j), title) in enumerate(entries):
+        curve = np.array([physical_gaf(fom, sampled(x), x)[i, j] for x in w])
+        pts = np.array([physical_gaf(fom, q, x)[i, j] for q, x in zip(sampled.Q, sampled.omega)])
+        k, kp = reduced_frequency(fom, w), sampled.k
+        axes[0, col].plot(k, np.abs(curve), "-", label="cubic spline")
+        axes[0, col].plot(kp, np.abs(pts), "o", label="LFD samples")
+        axes[1, col].plot(k, _phase_deg(curve), "-")
+        axes[1, col].plot(kp, _phase_deg(pts), "o")
+        axes[0, col].set(title=title, ylabel="magnitude")
+        axes[1, col].set(xlabel="k = ωc/(2U)", ylabel="phase [deg]")
+    axes[0, 0].legend()
+    fig.tight_layout()
+    fig.savefig(out / "gaf_entries.png", dpi=120)
+    plt.close(fig)
+
+
+def _phase_deg(z: np.ndarray) -> np.ndarray:
+    """Phase in degrees on [−360, 0), so that a real negative entry does not flip between ±180."""
+    return (np.degrees(np.angle(z)) + 360.0) % 360.0 - 360.0
+
+
+def plot_paths(idn: Identification, out) -> None:
+    """Paper Fig. 5: eigenvalue paths over β in the complex plane."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 5))
+    names = {id(m.traced): m.mode.name for m in idn.modes if m.traced is not None}
+    for tm in idn.paths:
+        p = np.array(tm.path)
+        ax.plot(p.real, p.imag, ".-", ms=4, label=names[id(tm)])
+        ax.plot(p.real[-1], p.imag[-1], "ko", ms=5)
+    ax.plot([0], [0], "kx", ms=8, label="translations/heading (origin)")
+    ax.set(xlabel="Re λ [1/s]", ylabel="Im λ [rad/s]", title=f"tracing β = 0.15 → 1 ({idn.variant})")
+    ax.axvline(0, color="0.7", lw=0.8)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "eigenvalue_paths.png", dpi=120)
+    plt.close(fig)
