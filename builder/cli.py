@@ -3,6 +3,7 @@
     gustrom fom      [--aircraft FILE|default] [--preset coarse|default|fine] [--json]
     gustrom verify   [--json] [--plots DIR] [--preset-fom default]
     gustrom identify [--aircraft …] [--preset …] [--variant interpolated|pk|exact] [--json] [--plots DIR]
+    gustrom build    [--aircraft …] [--preset …] --out OUT [--variant …] [--pod-snapshots coupled|fixed]
     gustrom simulate [--aircraft …] [--preset …] [--gust-H M] [--amplitude M/S] [--direction vertical|lateral]
                      [--pitch-deg DEG] [--t-end S] [--dt S] --out FILE.csv
 """
@@ -146,6 +147,30 @@ def cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_build(args: argparse.Namespace) -> int:
+    from .build import BuildError, BuildOptions, build
+    opts = BuildOptions(aircraft=args.aircraft, preset=args.preset, variant=args.variant, pod_kind=args.pod_snapshots,
+                        dt=args.dt, nonlinear=not args.no_nonlinear)
+    try:
+        s = build(opts, args.out)
+    except BuildError as exc:
+        print(f"gustrom build: {exc}", file=sys.stderr)
+        return 3
+    v = s["validation"]
+    width = max(len(r["case"]) for r in v["cases"])
+    print(f"{'case':{width}s} {'quantity':12s} {'ROM':11s} {'peak err':>9s} {'NRMSE':>9s} {'tol':>6s}")
+    for r in v["cases"]:
+        flag = "" if not r["gated"] else ("  ok" if r["passed"] else "  FAIL")
+        print(f"{r['case']:{width}s} {r['quantity']:12s} {r['rom']:11s} {100 * r['peak_rel_error']:8.3f}% "
+              f"{100 * r['nrmse']:8.3f}% {100 * r['tolerance']:5.1f}%{flag}")
+    c = s["cost"]
+    print(f"cost: {c['lfd_solves']} LFD solves, build {c['build_seconds']:.1f} s; FOM gust run {c['fom_gust_seconds']:.2f} s "
+          f"(= {c['fom_run_lfd_equivalent']:.0f} LFD solves), ROM gust run {c['rom_gust_seconds']:.3f} s, "
+          f"speed-up {c['speedup']:.0f}x, build/FOM {c['build_to_fom_ratio']:.2f} (paper 80/48 = 1.67)")
+    print(f"{'all tolerances met' if v['passed'] else 'TOLERANCE MISSED'}; output in {args.out}")
+    return 0 if v["passed"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gustrom", description="Gust-load reduced-order models of free-flying aircraft")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -165,6 +190,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.add_argument("--plots", help="write the GAF (Fig. 4) and eigenvalue-path (Fig. 5) plots into this folder")
     p.set_defaults(func=cmd_identify)
+    p = sub.add_parser("build", help="identification, POD, ROMs, FOM reference runs and comparison into OUT")
+    _aircraft_args(p)
+    p.add_argument("--out", required=True, help="output folder (written atomically)")
+    p.add_argument("--variant", default="interpolated", choices=["interpolated", "pk", "exact"])
+    p.add_argument("--pod-snapshots", default="coupled", choices=["coupled", "fixed"],
+                   help="gust snapshots of the free aircraft (default) or of the fixed aircraft (the paper's)")
+    p.add_argument("--dt", type=float, default=0.002, help="time step of the FOM and ROM runs, s")
+    p.add_argument("--no-nonlinear", action="store_true", help="skip the CS-25 design gust with the nonlinear FOM")
+    p.set_defaults(func=cmd_build)
     p = sub.add_parser("simulate", help="time-domain FOM run (1-cos gust and/or pitch disturbance) to CSV")
     _aircraft_args(p)
     p.add_argument("--gust-H", type=float, help="1-cos gust gradient distance H, m (gust length 2H)")

@@ -199,7 +199,8 @@ class CoupledShiftedSolver:
         self.fom = fom
         self.sigma = sigma
         self.fluid = fom.aero.shifted(sigma)
-        self._Zf = self.fluid.solve(fom.A_fr)                       # (A_ff − σ)⁻¹ A_fr
+        F, K = fom.motion_excitation()
+        self._Zf = self.fluid.solve(F) @ K                          # (A_ff − σ)⁻¹ A_fr: 6 solves
         s = fom.A_rr - sigma * np.eye(N_RIGID) - fom.A_rf @ self._Zf
         self.schur = s
         self._lu = la.lu_factor(s)

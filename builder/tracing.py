@@ -132,29 +132,53 @@ def newton(q_fn: QFunction, a0: np.ndarray, beta: float, lam: complex, phi: np.n
                        f"(residual {res:.3e} after {MAX_NEWTON} iterations, lambda = {lam:.6g})")
 
 
+MAX_BISECTIONS = 10
+
+
+def _step(q_fn: QFunction, a0: np.ndarray, m: TracedMode, beta: float, transpose: bool) -> None:
+    """Advance one mode to ``beta`` from its last point (secant predictor, origin and swap guards)."""
+    prev = m.vector
+    guess = m.eigenvalue
+    if len(m.path) >= 2:
+        guess = m.path[-1] + (m.path[-1] - m.path[-2]) * (beta - m.betas[-1]) / (m.betas[-1] - m.betas[-2])
+    lam, phi, its, res = newton(q_fn, a0, beta, guess, prev, transpose=transpose, mode=m.index)
+    if abs(lam) < ORIGIN_GUARD * max(1.0, abs(guess)) and abs(guess) > 10 * ORIGIN_GUARD:
+        raise TracingError(f"mode {m.index}: fell into the roots at the origin at beta = {beta:.4f} "
+                           f"(predicted {guess:.3g})")
+    align = abs(np.vdot(prev, phi)) / (np.linalg.norm(prev) * np.linalg.norm(phi))
+    if align < SWAP_ALIGNMENT:
+        raise TracingError(f"mode {m.index}: eigenvector changed abruptly at beta = {beta:.4f} "
+                           f"(alignment {align:.3f}): it swapped with another mode")
+    m.eigenvalue, m.vector, m.residual = lam, phi / np.linalg.norm(phi), res
+    m.betas.append(float(beta))
+    m.path.append(complex(lam))
+    m.newton_iterations.append(its)
+
+
+def _advance(q_fn: QFunction, a0: np.ndarray, m: TracedMode, beta: float, transpose: bool, depth: int = 0) -> None:
+    """Step to ``beta``; on failure halve the β step (up to MAX_BISECTIONS times), then report."""
+    try:
+        _step(q_fn, a0, m, beta, transpose)
+    except TracingError as exc:
+        if not m.betas or depth >= MAX_BISECTIONS:
+            raise TracingError(f"{exc} (after {depth} bisections of the beta step)") from exc
+        mid = 0.5 * (m.betas[-1] + beta)
+        _advance(q_fn, a0, m, mid, transpose, depth + 1)
+        _advance(q_fn, a0, m, beta, transpose, depth + 1)
+
+
 def trace(q_fn: QFunction, a0: np.ndarray, starts: list[tuple[complex, np.ndarray]], *,
           transpose: bool = False, betas: np.ndarray | None = None) -> list[TracedMode]:
-    """Trace every starting eigenpair from β = betas[0] to 1; detect swaps between modes."""
+    """Trace every starting eigenpair from β = betas[0] to 1.
+
+    A step that fails (no convergence, a swap, or a real root captured by the origin while it
+    crosses λ = 0) is retried with the β step halved; the extra β values stay in the path.
+    """
     betas = beta_steps() if betas is None else betas
     modes = [TracedMode(i, lam, vec / np.linalg.norm(vec)) for i, (lam, vec) in enumerate(starts)]
     for beta in betas:
         for m in modes:
-            prev = m.vector
-            guess = m.eigenvalue
-            if len(m.path) >= 2:                  # secant predictor along β (real modes cross λ = 0)
-                guess = m.path[-1] + (m.path[-1] - m.path[-2]) * (beta - m.betas[-1]) / (m.betas[-1] - m.betas[-2])
-            lam, phi, its, res = newton(q_fn, a0, beta, guess, prev, transpose=transpose, mode=m.index)
-            if abs(lam) < ORIGIN_GUARD * max(1.0, abs(guess)) and abs(guess) > 10 * ORIGIN_GUARD:
-                raise TracingError(f"mode {m.index}: fell into the roots at the origin at beta = {beta:.4f} "
-                                   f"(predicted {guess:.3g}); use more beta steps")
-            align = abs(np.vdot(prev, phi)) / (np.linalg.norm(prev) * np.linalg.norm(phi))
-            if align < SWAP_ALIGNMENT:
-                raise TracingError(f"mode {m.index}: eigenvector changed abruptly at beta = {beta:.4f} "
-                                   f"(alignment {align:.3f}): it swapped with another mode; use more beta steps")
-            m.eigenvalue, m.vector, m.residual = lam, phi / np.linalg.norm(phi), res
-            m.betas.append(float(beta))
-            m.path.append(complex(lam))
-            m.newton_iterations.append(its)
+            _advance(q_fn, a0, m, float(beta), transpose)
         lams = np.array([m.eigenvalue for m in modes])
         for i, m in enumerate(modes):
             others = np.delete(lams, i)

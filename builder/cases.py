@@ -1,0 +1,141 @@
+"""Validation cases: the FOM reference runs and the ROM runs they are compared with (paper Figs. 6–11).
+
+Each case drives the FOM and the ROMs with the same input — a travelling '1-cos' vertical
+gust sampled at the collocation points (FOM) or at the gust stations (ROM), or an initial
+pitch disturbance — and compares load outputs by
+
+    peak_rel_error = |max|y_ROM| − max|y_FOM|| / max|y_FOM|,
+    nrmse          = RMS(y_ROM − y_FOM) / max|y_FOM|,
+
+both against the tolerance of the case (1 % in the issue). The initial-disturbance case is
+compared after the first second (the paper's Fig. 6: the ROM cannot rebuild the FOM's
+initial fluid state from 12 modes).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fom import FullOrderModel
+from .gust import TravellingGust, one_minus_cosine
+from .rom import ReducedModel
+from .time_domain import Trace, simulate_aero, simulate_fom, trace_layout
+from .trim import G0
+
+GUST_H = (9.0, 30.0, 58.0, 80.0, 107.0)
+LINEAR_AMPLITUDE = 1e-4          # of U∞ (0.01 %)
+COMPARED = ("Fz", "My", "load_factor")
+TOLERANCE = 0.01
+
+
+@dataclass
+class CaseResult:
+    """Traces of one case and the comparison rows."""
+
+    name: str
+    title: str
+    kind: str
+    reference: Trace
+    roms: dict[str, Trace] = field(default_factory=dict)
+    extra: dict[str, Trace] = field(default_factory=dict)
+    rows: list[dict] = field(default_factory=list)
+    H: float | None = None
+    amplitude: float | None = None
+
+
+def compare(case: str, fom_trace: Trace, rom_trace: Trace, rom: str, quantities=COMPARED,
+            t_from: float = 0.0, tolerance: float = TOLERANCE) -> list[dict]:
+    """Peak and normalised RMS errors of ROM against FOM (module docstring)."""
+    rows = []
+    mask = fom_trace.time >= t_from - 1e-12
+    for q in quantities:
+        ref, val = fom_trace.columns[q][mask], rom_trace.columns[q][mask]
+        peak = float(np.max(np.abs(ref)))
+        if peak == 0.0:
+            raise ValueError(f"case {case}: FOM {q} is identically zero; nothing to compare")
+        peak_err = abs(float(np.max(np.abs(val))) - peak) / peak
+        nrmse = float(np.sqrt(np.mean((val - ref) ** 2)) / peak)
+        rows.append({"case": case, "quantity": q, "rom": rom, "peak_rel_error": peak_err, "nrmse": nrmse,
+                     "tolerance": tolerance, "passed": bool(peak_err <= tolerance and nrmse <= tolerance),
+                     "from_s": t_from})
+    return rows
+
+
+def rom_trace(rom: ReducedModel, time: np.ndarray, g: np.ndarray, g_dot: np.ndarray,
+              z0: np.ndarray | None = None) -> Trace:
+    """ROM outputs on the FOM's time grid as a Trace with the FOM's columns."""
+    dt = float(time[1] - time[0])
+    y = rom.simulate(g, g_dot, dt, z0)
+    names, units = trace_layout()
+    return Trace(time, {n: y[:, rom.output_names.index(n)] for n in names}, units)
+
+
+def station_gust(fom: FullOrderModel, rom: ReducedModel, H: float, amplitude: float,
+                 time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The FOM's travelling gust sampled at the ROM's stations (same front timing)."""
+    x_col = fom.gust_points_stability()[:, 0]
+    gust = TravellingGust(one_minus_cosine(H, amplitude), rom.station_x, fom.speed,
+                          t_start=(x_col.max() - rom.station_x.max()) / fom.speed)
+    vals = [gust(t) for t in time]
+    return np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
+
+
+def fom_gust(fom: FullOrderModel, H: float, amplitude: float) -> TravellingGust:
+    """The travelling '1-cos' up-gust at the FOM's collocation points, front at the nose at t = 0."""
+    return TravellingGust(one_minus_cosine(H, amplitude), fom.gust_points_stability()[:, 0], fom.speed)
+
+
+def gust_case(fom: FullOrderModel, roms: dict[str, ReducedModel], H: float, t_end: float, dt: float,
+              amplitude_fraction: float = LINEAR_AMPLITUDE) -> CaseResult:
+    """Free aircraft, vertical '1-cos' gust of gradient H, linear amplitude."""
+    amp = amplitude_fraction * fom.speed
+    ref = simulate_fom(fom, t_end, dt, gust=fom_gust(fom, H, amp), progress=f"FOM gust H={H:g} m")
+    name = f"gust_H{H:g}"
+    res = CaseResult(name, f"'1-cos' gust, H = {H:g} m (L = {2 * H:g} m), {100 * amplitude_fraction:g} % of U", "gust",
+                     ref, H=H, amplitude=amp)
+    for variant, rom in roms.items():
+        g, gd = station_gust(fom, rom, H, amp, ref.time)
+        res.roms[variant] = rom_trace(rom, ref.time, g, gd)
+        res.rows += compare(name, ref, res.roms[variant], variant)
+    return res
+
+
+def initial_pitch_case(fom: FullOrderModel, roms: dict[str, ReducedModel], theta_deg: float, t_end: float,
+                       dt: float, t_from: float = 1.0) -> CaseResult:
+    """Free aircraft released from a pitch disturbance (fluid at rest), compared after ``t_from``."""
+    chi = np.zeros(6)
+    chi[4] = np.radians(theta_deg)
+    w0 = np.zeros(fom.n)
+    w0[fom.n_fluid:fom.n_fluid + 6] = np.linalg.solve(fom.rigid.T, chi)
+    ref = simulate_fom(fom, t_end, dt, w0=w0, progress="FOM pitch disturbance")
+    res = CaseResult("initial_pitch", f"initial pitch disturbance {theta_deg:g} deg", "initial", ref)
+    zero = np.zeros((ref.time.size, next(iter(roms.values())).B.shape[1]))
+    for variant, rom in roms.items():
+        res.roms[variant] = rom_trace(rom, ref.time, zero, zero, rom.initial_state(w0))
+        res.rows += compare(res.name, ref, res.roms[variant], variant, ("theta", "theta_dot") + COMPARED, t_from)
+    return res
+
+
+def fixed_aircraft_case(fom: FullOrderModel, rom: ReducedModel, H: float, t_end: float, dt: float,
+                        amplitude_fraction: float = LINEAR_AMPLITUDE) -> CaseResult:
+    """Fixed aircraft (no rigid-body motion): FOM fluid alone against the POD-only ROM (Fig. 8)."""
+    amp = amplitude_fraction * fom.speed
+    zeros6 = np.zeros(6)
+    time, loads = simulate_aero(fom.aero, t_end, dt, lambda _t: (zeros6, zeros6), fom_gust(fom, H, amp))
+    names, units = trace_layout()
+    cols = {n: np.zeros(time.size) for n in names}
+    for i, ax in enumerate(("Fx", "Fy", "Fz", "Mx", "My", "Mz")):
+        cols[ax] = loads[:, i]
+    q_s = 0.5 * fom.rho * fom.speed**2 * fom.aircraft.reference.S_ref
+    cols["CL"] = -(fom.R_bs.T @ loads[:, :3].T)[2] / q_s
+    arm = fom.moment_point_body()
+    cols["Cm"] = (loads[:, 4] - np.cross(arm, loads[:, :3])[:, 1]) / (q_s * fom.aircraft.reference.c_ref)
+    cols["load_factor"] = -loads[:, 2] / (fom.rigid.mass * G0)
+    ref = Trace(time, cols, units)
+    name = f"fixed_gust_H{H:g}"
+    res = CaseResult(name, f"fixed aircraft, '1-cos' gust H = {H:g} m", "fixed", ref, H=H, amplitude=amp)
+    g, gd = station_gust(fom, rom, H, amp, time)
+    res.roms["pod"] = rom_trace(rom, time, g, gd)
+    res.rows += compare(name, ref, res.roms["pod"], "pod", ("Fz", "My", "CL", "Cm"))
+    return res

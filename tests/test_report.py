@@ -1,0 +1,233 @@
+"""The build report (builder/report.py) on a small synthetic build output folder."""
+from __future__ import annotations
+
+import copy
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from builder.report import fmt, fmt_complex, read_trace, write_report
+
+CHI = ("x", "y", "z", "phi", "theta", "psi")
+HEADER = (["time [s]"] + [f"{n} [{u}]" for n, u in zip(CHI, ("m", "m", "m", "rad", "rad", "rad"))]
+          + [f"{n}_dot [{u}]" for n, u in zip(CHI, ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"))]
+          + ["Fx [N]", "Fy [N]", "Fz [N]", "Mx [N m]", "My [N m]", "Mz [N m]", "CL [1]", "Cm [1]",
+             "load_factor [1]"] + [f"gaf{i} [N/kg^0.5]" for i in range(1, 7)])
+
+
+def write_trace(path: Path, scale: float = 1.0, phase: float = 0.0, n: int = 50) -> None:
+    """A synthetic damped-oscillation trace with every column of a build trace."""
+    t = np.linspace(0.0, 5.0, n)
+    base = np.exp(-0.5 * t) * np.sin(2.0 * t + phase)
+    data = np.column_stack([t] + [scale * base * (1 + 0.1 * j) for j in range(len(HEADER) - 1)])
+    data[:, HEADER.index("Fz [N]")] *= 1e5
+    data[:, HEADER.index("My [N m]")] *= 1e6
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w") as fh:
+        fh.write(",".join(HEADER) + "\n")
+        for row in data:
+            fh.write(",".join(f"{v:.12e}" for v in row) + "\n")
+
+
+def eig(*pairs: tuple[float, float]) -> list[dict]:
+    return [{"re": r, "im": i} for r, i in pairs]
+
+
+def rows(case: str, rom: str, err: float, passed: bool) -> list[dict]:
+    return [{"case": case, "quantity": q, "rom": rom, "peak_rel_error": err, "nrmse": err / 2,
+             "tolerance": 0.01, "passed": passed} for q in ("Fz", "My")]
+
+
+SUMMARY = {
+    "aircraft": {"name": "CRM-twin", "preset": "coarse"},
+    "fom": {"n_fluid": 1234, "n_rigid": 12, "n_panels": 320, "n_strips": 40,
+            "trim": {"alpha_deg": 2.345, "tail_incidence_deg": -1.5, "CL": 0.512, "thrust_N": 1.8e5},
+            "speed_m_s": 254.6, "density_kg_m3": 0.4135},
+    "identification": {
+        "variant": "interpolated",
+        "modes": [
+            {"name": "short period", "eigenvalue_re": -1.1, "eigenvalue_im": 1.6, "arnoldi_eigenvalue_re": -1.1,
+             "arnoldi_eigenvalue_im": 1.6, "rel_error": 3e-9, "omega_n": 1.94, "zeta": 0.567, "period_s": 3.93,
+             "time_to_half_s": 0.63, "time_to_double_s": None, "dominant": "w, theta"},
+            {"name": "short period", "eigenvalue_re": -1.1, "eigenvalue_im": -1.6, "arnoldi_eigenvalue_re": -1.1,
+             "arnoldi_eigenvalue_im": -1.6, "rel_error": 3e-9, "omega_n": 1.94, "zeta": 0.567, "period_s": 3.93,
+             "time_to_half_s": 0.63, "time_to_double_s": None, "dominant": "w, theta"},
+            {"name": "spiral", "eigenvalue_re": 0.01, "eigenvalue_im": 0.0, "arnoldi_eigenvalue_re": 0.01,
+             "arnoldi_eigenvalue_im": 0.0, "rel_error": 1e-8, "omega_n": 0.01, "zeta": -1.0, "period_s": None,
+             "time_to_half_s": None, "time_to_double_s": 69.3, "dominant": "phi, psi"},
+            {"name": "heading", "eigenvalue_re": 0.0, "eigenvalue_im": 0.0, "arnoldi_eigenvalue_re": None,
+             "arnoldi_eigenvalue_im": None, "rel_error": None, "omega_n": 0.0, "zeta": None, "period_s": None,
+             "time_to_half_s": None, "time_to_double_s": None, "dominant": "psi"},
+        ],
+        "bi_orthonormality_error": 2.2e-15,
+        "lfd_solves": {"gaf": 42, "tracing": 18, "eigenvectors": 12, "total": 72},
+        "seconds": 12.5,
+    },
+    "pod": {"n_modes": 8, "kind": "coupled", "k": list(np.linspace(0, 2, 10)),
+            "singular_values": list(10.0 ** -np.arange(0, 10, 0.5)), "energy_fraction": [], "lfd_solves": 20},
+    "rom": {"n_states": 28,
+            "variants": {"combined": {"order": 20, "eigenvalues": eig((-1.0, 1.5), (-1.0, -1.5), (-30, 80), (-0.01, 0.05))},
+                         "emd": {"order": 12, "eigenvalues": eig((-1.1, 1.6), (-1.1, -1.6), (0.01, 0))},
+                         "pod": {"order": 8, "eigenvalues": eig((-40, 100), (-5, 0))}},
+            "pod_Aff_eigenvalues": eig((-42, 90), (-6, 0.5)),
+            "traced_eigenvalues": eig((-1.1, 1.6), (-1.1, -1.6), (0.01, 0))},
+    "cost": {"lfd_solves": 92, "build_seconds": 40.0, "fom_gust_seconds": 30.0, "rom_gust_seconds": 0.05,
+             "speedup": 600.0, "build_to_fom_ratio": 1.33, "fom_run_lfd_equivalent": 69,
+             "paper": {"build_lfd": 80, "fom_lfd": 48}},
+    "validation": {"cases": rows("gust_H58", "combined", 0.004, True) + rows("gust_H58", "emd", 0.12, False)
+                   + rows("fixed_gust_H58", "pod", 0.002, True),
+                   "passed": False},
+    "cases": [
+        {"name": "gust_H58", "title": "'1-cos' gust, H = 58 m", "kind": "gust", "H_m": 58.0, "amplitude_m_s": 0.0255,
+         "reference": "reference/gust_H58.csv",
+         "roms": {"combined": "rom/traces/gust_H58_combined.csv", "emd": "rom/traces/gust_H58_emd.csv"}},
+        {"name": "initial_pitch", "title": "initial pitch disturbance 0.01 deg", "kind": "initial",
+         "reference": "reference/initial_pitch.csv",
+         "roms": {"combined": "rom/traces/initial_pitch_combined.csv", "emd": "rom/traces/initial_pitch_emd.csv"}},
+        {"name": "fixed_gust_H58", "title": "fixed aircraft, H = 58 m", "kind": "fixed", "H_m": 58.0,
+         "amplitude_m_s": 0.0255, "reference": "reference/fixed_gust_H58.csv",
+         "roms": {"pod": "rom/traces/fixed_gust_H58_pod.csv"}},
+        {"name": "nonlinear_H58", "title": "regulation gust, nonlinear FOM", "kind": "nonlinear", "H_m": 58.0,
+         "amplitude_m_s": 15.6, "reference": "reference/nonlinear_H58.csv",
+         "roms": {"combined": "rom/traces/nonlinear_H58_combined.csv"},
+         "extra": {"linear": "reference/nonlinear_H58_linear.csv"}},
+    ],
+}
+
+
+def make_build(root: Path, summary: dict) -> Path:
+    """A synthetic build folder: summary.json and every trace it names."""
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "summary.json").write_text(json.dumps(summary, indent=1))
+    for i, case in enumerate(summary.get("cases", [])):
+        write_trace(root / case["reference"])
+        for j, rel in enumerate(case.get("roms", {}).values()):
+            write_trace(root / rel, scale=1.0 + 0.02 * (j + 1), phase=0.05 * (j + 1))
+        for rel in (case.get("extra") or {}).values():
+            write_trace(root / rel, scale=0.9)
+    return root
+
+
+def png_links(text: str) -> list[str]:
+    return re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", text)
+
+
+def assert_pngs(report_dir: Path, links: list[str]) -> None:
+    for link in links:
+        path = report_dir / link
+        assert path.is_file(), link
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", link
+
+
+@pytest.fixture(scope="module")
+def full_report(tmp_path_factory) -> tuple[Path, str]:
+    out = make_build(tmp_path_factory.mktemp("build"), SUMMARY)
+    index = write_report(out)
+    return index, index.read_text(encoding="utf-8")
+
+
+def test_index_written_in_report_folder(full_report):
+    index, _ = full_report
+    assert index.name == "index.md" and index.parent.name == "report" and index.is_file()
+
+
+def test_build_section(full_report):
+    _, text = full_report
+    assert "CRM-twin" in text and "coarse" in text
+    assert "1234 fluid states" in text and "320 panels" in text
+    assert "α = 2.345 deg" in text and "C_L = 0.512" in text and "180 kN" in text
+
+
+def test_mode_table_collapses_pairs(full_report):
+    _, text = full_report
+    sp = [ln for ln in text.splitlines() if ln.startswith("| short period")]
+    assert len(sp) == 1 and "-1.1 ± 1.6i" in sp[0] and "3.00e-09" in sp[0] and "w, theta" in sp[0]
+    spiral = next(ln for ln in text.splitlines() if ln.startswith("| spiral"))
+    assert "69.3 (double)" in spiral
+    assert "total **72**" in text
+
+
+def test_validation_table_and_verdict(full_report):
+    _, text = full_report
+    assert "| gust_H58 | F_z | ROM (combined) | 0.4 | 0.2 | 1 | pass |" in text
+    assert "| gust_H58 | M_y | ROM (eigenmodes only) | 12 | 6 | 1 | **FAIL** |" in text
+    assert "| fixed_gust_H58 | F_z | ROM (POD only) | 0.2 | 0.1 | 1 | pass |" in text
+    assert "**Verdict: FAIL** — 2 of 6 gated comparisons out of tolerance: gust_H58/Fz/emd, gust_H58/My/emd." in text
+
+
+def test_reported_rows_do_not_gate(tmp_path):
+    summary = copy.deepcopy(SUMMARY)
+    for r in summary["validation"]["cases"]:
+        r["gated"] = r["rom"] != "emd"
+    summary["validation"]["passed"] = True
+    summary["validation"]["gated"] = "combined and POD-only rows"
+    summary["cases"] = summary["cases"][:1]
+    text = write_report(make_build(tmp_path / "b", summary)).read_text(encoding="utf-8")
+    assert "| gust_H58 | F_z | ROM (eigenmodes only) | 12 | 6 | 1 | fail (reported, not gated) |" in text
+    assert "**Verdict: PASS** — all 4 gated comparisons within tolerance. 2 reported (not gated)" in text
+    assert "Gated rows: combined and POD-only rows." in text
+
+
+def test_pod_rom_and_cost_sections(full_report):
+    _, text = full_report
+    assert "**Modes kept:** 8 (coupled snapshots, 10 reduced frequencies" in text
+    assert "| ROM (combined) | 20 |" in text and "| ROM (POD only) | 8 |" in text
+    assert "| ROM build, LFD solves | 92 | 80 |" in text
+    assert "| build / one FOM run | 1.33 | 1.67 |" in text
+    assert "| speed-up of a gust run (FOM / ROM) | 600 | – |" in text
+
+
+def test_every_figure_exists_and_is_png(full_report):
+    index, text = full_report
+    links = png_links(text)
+    assert {"pod_energy.png", "eigenvalues.png"} <= set(links)
+    for case in SUMMARY["cases"]:
+        assert f"case_{case['name']}.png" in links
+    assert_pngs(index.parent, links)
+
+
+def test_missing_optional_sections(tmp_path):
+    summary = copy.deepcopy(SUMMARY)
+    for key in ("cost", "pod", "identification"):
+        del summary[key]
+    summary["rom"].pop("traced_eigenvalues")
+    summary["cases"] = summary["cases"][:1]                            # one figure is enough here
+    summary["cases"][0]["roms"]["pod"] = "rom/traces/absent.csv"     # named but not written
+    out = make_build(tmp_path / "build", summary)
+    (out / "rom/traces/absent.csv").unlink(missing_ok=True)
+    text = write_report(out).read_text(encoding="utf-8")
+    assert "_Cost: not available (summary.json has no `cost` section)._" in text
+    assert "POD: not available" in text and "Identified modes: not available" in text
+    assert "ROM (POD only) trace `rom/traces/absent.csv` not available" in text
+    assert "**Verdict: FAIL**" in text
+    assert "pod_energy.png" not in text
+    assert_pngs(out / "report", png_links(text))
+
+
+def test_no_validation_no_cases(tmp_path):
+    out = make_build(tmp_path / "b", {"aircraft": {"name": "A", "preset": "default"}})
+    text = write_report(out).read_text(encoding="utf-8")
+    assert "**Verdict: not available.**" in text and "Case figures: not available" in text
+    assert png_links(text) == []
+
+
+def test_paths_outside_the_build_are_not_read(tmp_path):
+    write_trace(tmp_path / "outside.csv")
+    summary = {"aircraft": {"name": "A", "preset": "coarse"},
+               "cases": [{"name": "c", "kind": "gust", "reference": "../outside.csv", "roms": {}}]}
+    out = make_build(tmp_path / "b", {})
+    (out / "summary.json").write_text(json.dumps(summary))
+    text = write_report(out).read_text(encoding="utf-8")
+    assert "FOM reference trace `../outside.csv` not available" in text
+    assert not (out / "report" / "case_c.png").exists()
+
+
+def test_read_trace_and_formatting(tmp_path):
+    write_trace(tmp_path / "t.csv")
+    cols, units = read_trace(tmp_path / "t.csv")
+    assert cols["time"].shape == (50,) and units["My"] == "N m" and units["gaf1"] == "N/kg^0.5"
+    assert fmt(12345) == "12345" and fmt(0.0123456) == "0.0123" and fmt(None) == "–"
+    assert fmt(float("inf")) == "∞" and fmt_complex(-1.0, 2.0) == "-1 + 2i" and fmt_complex(0.5, 0.0) == "0.5"
