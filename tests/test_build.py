@@ -1,0 +1,53 @@
+"""`gustrom build` end to end on the coarse aircraft (short runs), and its failure behaviour."""
+import json
+
+import pytest
+
+from builder.build import BuildError, BuildOptions, build
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    out = tmp_path_factory.mktemp("build") / "out"
+    summary = build(BuildOptions(preset="coarse", t_gust=3.0, t_initial=6.0), out)
+    return out, summary
+
+
+def test_layout_and_summary(built):
+    out, s = built
+    for rel in ("aircraft.toml", "summary.json", "rom/rom_combined.npz", "rom/rom_emd.npz", "rom/rom_pod.npz",
+                "rom/modes.json", "reference/gust_H9.csv", "reference/gust_H107.csv", "reference/initial_pitch.csv",
+                "reference/fixed_gust_H58.csv", "reference/design_gust_H58.csv", "report/index.md"):
+        assert (out / rel).exists(), rel
+    assert not (out.parent / "out.partial").exists()
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk["fom"]["n_fluid"] == s["fom"]["n_fluid"] > 1000
+    assert on_disk["rom"]["n_states"] == 12 + on_disk["pod"]["n_modes"]
+    assert len(on_disk["identification"]["modes"]) == 12
+    for key in ("lfd_solves", "build_seconds", "fom_gust_seconds", "rom_gust_seconds"):
+        assert on_disk["cost"][key] > 0
+    rows = on_disk["validation"]["cases"]
+    assert {"case", "quantity", "peak_rel_error", "nrmse", "tolerance", "passed"} <= set(rows[0])
+    header = (out / "reference/gust_H58.csv").read_text().splitlines()[0]
+    assert header.startswith("time [s],") and "Fz [N]" in header
+
+
+def test_tolerances_met_and_deficiency_shown(built):
+    _, s = built
+    assert s["validation"]["passed"]
+    emd = [r for r in s["validation"]["cases"] if r["rom"] == "emd" and r["case"].startswith("gust")]
+    assert max(r["peak_rel_error"] for r in emd) > 0.05
+    assert s["fourier_vs_time_domain"]["max_rel_difference"] < 1e-3
+
+
+def test_failed_stage_leaves_no_complete_output(tmp_path):
+    bad = tmp_path / "heavy.toml"
+    from builder.aircraft import load_aircraft, to_toml
+    text = to_toml(load_aircraft("default", "coarse")).replace("mass = 220000.0", "mass = 9000000.0", 1)
+    assert "mass = 9000000" in text
+    bad.write_text(text)
+    out = tmp_path / "out"
+    with pytest.raises(BuildError, match="stage 'assemble' failed"):
+        build(BuildOptions(aircraft=str(bad), preset="coarse"), out)
+    assert not out.exists()
+    assert "stage 'assemble'" in (tmp_path / "out.partial" / "BUILD_FAILED.txt").read_text()
