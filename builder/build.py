@@ -48,7 +48,7 @@ class BuildOptions:
     preset: str = "default"
     variant: str = "interpolated"
     pod_kind: str = "coupled"
-    n_snapshots: int = 20
+    n_snapshots: int = 40
     k_max: float = 2.0
     dt: float = 0.002
     t_gust: float = 8.0

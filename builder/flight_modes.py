@@ -46,7 +46,6 @@ def rigid_eigenpairs(fom: FullOrderModel) -> tuple[np.ndarray, np.ndarray]:
     est = est[est.imag >= -1e-12]
     found: list[complex] = []
     vecs: list[np.ndarray] = []
-    origin = est[np.abs(est) < 1e-3]
     others = est[np.abs(est) >= 1e-3]
     n_origin = N_RIGID - 2 * int(np.sum(others.imag > 1e-9)) - int(np.sum(np.abs(others.imag) <= 1e-9))
     if n_origin > 0:

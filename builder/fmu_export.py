@@ -657,3 +657,70 @@ def build_flight_dynamics(out_dir: Path, *, start_values: Mapping[str, Any] = {}
 
 __all__ = ["build_fmu", "build_gust_generator", "build_flight_dynamics", "FmuExportError", "SI_UNITS",
            "ERROR_WRAPPER_C"]
+
+
+# ---------------------------------------------------------------------------------------------
+# CoupledGustROM
+# ---------------------------------------------------------------------------------------------
+def build_coupled_rom(out_dir: Path, rom_npz: Path, **kwargs: Any) -> Path:
+    """Build ``CoupledGustROM.fmu`` (``fmus/coupled_rom.py``) from a ROM npz of ``builder.build``.
+
+    The npz (keys of ``builder.build._save_rom``: A, B, B_rate, C, D, D_rate, station_x,
+    output_names, labels, direction, variant) is read with ``allow_pickle=False`` and checked
+    (``fmus/_rom_resource.check_rom``); a bad file raises :class:`FmuExportError`. The FMU gets
+
+    * the number of gust stations n_g of the ROM as a structural build option (inputs
+      ``gust.w[1..n_g]``, ``gust.w_dot[1..n_g]``, or ``gust.v``/``gust.v_dot`` for a lateral ROM;
+      calculated parameters ``station.x[1..n_g]``);
+    * the matrices as a canonical, byte-reproducible ``resources/coupled_rom.npz`` whose SHA-256
+      is written into the build options and checked at instantiation;
+    * output dependencies from the nonzero entries of D and D' (direct feedthrough);
+    * the unit ``N/kg^0.5`` of the generalised forces, which has no integer SI exponents, as a
+      Unit without ``BaseUnit`` (allowed by FMI 2.0).
+
+    ``kwargs`` go to :func:`build_fmu` (e.g. ``error_wrapper``, ``model_description``,
+    ``module_prefix``; default prefix ``gustrom_coupledrom``).
+    """
+    from fmus import _rom_resource as rr
+
+    try:
+        rom = rr.check_rom(rr.load_npz(str(rom_npz)))
+    except rr.RomResourceError as exc:
+        raise FmuExportError(f"{rom_npz}: {exc}") from None
+    resource = rr.canonical_npz(rom)
+    n_g = int(rom["station_x"].size)
+    options = {
+        "n_stations": n_g,
+        "station_x": [float(x) for x in rom["station_x"]],
+        "direction": rom["direction"],
+        "variant": rom["variant"],
+        "rom_order": int(rom["A"].shape[0]),
+        "rom_resource": rr.RESOURCE_NAME,
+        "rom_sha256": hashlib.sha256(resource).hexdigest(),
+    }
+    kwargs.setdefault("module_prefix", "gustrom_coupledrom")
+    unit_definitions = {rr.GAF_UNIT: {}, **dict(kwargs.pop("unit_definitions", {}))}
+    path = build_fmu(FMUS_DIR / "coupled_rom.py", out_dir, resources={rr.RESOURCE_NAME: resource},
+                     options=options, dependencies=rr.direct_dependencies(rom),
+                     unit_definitions=unit_definitions, **kwargs)
+    _drop_base_unit(path, rr.GAF_UNIT)
+    return path
+
+
+def _drop_base_unit(fmu: Path, unit: str) -> None:
+    """Remove the ``BaseUnit`` of ``unit`` (no SI exponents) from an FMU's modelDescription.xml."""
+    with zipfile.ZipFile(fmu) as zf:
+        entries = {info.filename: zf.read(info) for info in zf.infolist() if not info.is_dir()}
+    root = ET.fromstring(entries["modelDescription.xml"])
+    for node in root.iterfind("UnitDefinitions/Unit"):
+        if node.get("name") == unit:
+            for base in node.findall("BaseUnit"):
+                node.remove(base)
+            node.text = None
+    entries["modelDescription.xml"] = _serialise_xml(root)
+    tmp = fmu.with_suffix(".fmu.tmp")
+    tmp.write_bytes(_deterministic_zip(entries))
+    tmp.replace(fmu)
+
+
+__all__ += ["build_coupled_rom"]

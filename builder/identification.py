@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg as la
 
 from .flight_modes import FlightMode, classify
-from .fom import FullOrderModel, N_RIGID
+from .fom import FullOrderModel
 from .gaf import SampledGAF, gaf, sample_gaf
 from .tracing import BETA_START, TracedMode, TracingError, exact_q, interpolated_q, pk_q, trace
 

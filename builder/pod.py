@@ -20,8 +20,12 @@ left singular vectors are the POD modes Φ_POD (orthonormal), the squared singul
 energies.
 
 Reduced frequencies k = ωc/(2U) follow the power law k_j = k_max (j/(m−1))^p on [0, k_max]
-(p = 3 as the GAF samples; long gusts live at small k); k_max = 2 follows the paper, and the
-build widens it when the shortest gust needs it (DESIGN §4).
+(p = 2: long gusts live at small k); k_max = 2 follows the paper and covers the shortest gust
+(H = 9 m: 0.24 % peak error at most). The paper used m = 20 (40 modes); this FOM's wake carries
+the shed vorticity undamped for 20 spans, so its state at frequencies between the snapshots is
+poorly spanned by 20 of them: on the default aircraft 20 snapshots (39 modes) give 2–10 %
+errors on the gust loads, 40 (79 modes) give at most 0.24 % (measured with `gustrom build`),
+so m = 40 is the default.
 """
 from __future__ import annotations
 
@@ -32,9 +36,9 @@ import scipy.linalg as la
 
 from .fom import FullOrderModel
 
-N_SNAPSHOTS = 20
+N_SNAPSHOTS = 40
 K_MAX = 2.0
-SPACING_EXPONENT = 3.0
+SPACING_EXPONENT = 2.0
 SNAPSHOT_KINDS = ("coupled", "fixed")
 
 

@@ -27,7 +27,7 @@ import numpy as np
 import scipy.linalg as la
 
 from .fom import FullOrderModel
-from .identification import Identification, N_ORIGIN
+from .identification import Identification
 from .pod import PODBasis
 
 VARIANTS = ("combined", "emd", "pod")

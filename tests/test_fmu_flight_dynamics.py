@@ -8,7 +8,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.simulation import instantiate_fmu
+from fmu_driver import Driver
 
 from builder.fmu_export import build_flight_dynamics
 from fmus import flight_dynamics as fd
@@ -27,42 +27,6 @@ def unzipped(fd_fmu, tmp_path_factory):
     d = tmp_path_factory.mktemp("fd_unzipped")
     fmpy.extract(str(fd_fmu), str(d))
     return d, fmpy.read_model_description(str(fd_fmu))
-
-
-_KEEP_ALIVE: list = []
-
-
-class Driver:
-    """Minimal co-simulation driver of one FMU instance that records log messages."""
-
-    def __init__(self, unzipdir: Path, md) -> None:
-        self.messages: list[tuple[int, str]] = []
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu = instantiate_fmu(str(unzipdir), md, "CoSimulation", logger=self._log)
-        # fmpy's native logger proxy keeps ONE global pointer to the latest Python logger for
-        # all FMUs (also those using fmpy's default callbacks): freeing it would leave that
-        # pointer dangling, so the callbacks live as long as the test process.
-        _KEEP_ALIVE.append(self.fmu.callbacks)
-
-    def _log(self, env, name, status, category, message) -> None:
-        self.messages.append((status, message.decode()))
-
-    def init(self, start_values: dict | None = None) -> None:
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        for name, value in (start_values or {}).items():
-            self.set(name, value)
-        self.fmu.exitInitializationMode()
-
-    def set(self, name: str, value: float) -> None:
-        self.fmu.setReal([self.vr[name]], [float(value)])
-
-    def get(self, names: list[str]) -> np.ndarray:
-        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
-
-    def close(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 def vec(base: str, n: int = 3) -> list[str]:

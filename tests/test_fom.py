@@ -6,7 +6,7 @@ import scipy.linalg as la
 from builder import verification as v
 from builder.fom import assemble
 from builder.gust import TravellingGust, one_minus_cosine
-from builder.rigid_body import physical_transform, rigid_body
+from builder.rigid_body import physical_transform
 from builder.time_domain import simulate_fom
 from builder.trim import G0, TrimError
 

@@ -6,7 +6,7 @@ Küssner 0.02 for s ≥ 1, Sears 3 % for k ≤ 1, Helmbold 3 % on elliptic wings
 import numpy as np
 import pytest
 
-from builder import theory, verification as v
+from builder import verification as v
 
 
 def _assert(checks):

@@ -1,0 +1,440 @@
+"""CoupledGustROM FMU: exact ZOH stepping, convergence to the FOH ROM, model description,
+reproducibility, co-simulation with GustGenerator in one process, damaged resources, NaN, reset."""
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+import scipy.linalg as la
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+from fmu_driver import Driver
+
+from builder.fmu_export import FmuExportError, build_coupled_rom, build_gust_generator
+from builder.gust_stations import gust_stations
+from builder.identification import identify
+from builder.pod import pod
+from builder.rom import build_rom
+from fmus import _rom_resource as rr
+
+R, NG = 6, 4
+ROM_OUTPUTS = ["x", "y", "z", "phi", "theta", "psi", "x_dot", "y_dot", "z_dot", "phi_dot", "theta_dot",
+               "psi_dot", "Fx", "Fy", "Fz", "Mx", "My", "Mz", "CL", "Cm", "load_factor",
+               "gaf1", "gaf2", "gaf3", "gaf4", "gaf5", "gaf6"]          # builder.time_domain.trace_layout
+FMU_OUTPUTS = ([f"motion.{c}" for c in ("x", "y", "z", "phi", "theta", "psi")]
+               + [f"motion.{c}_dot" for c in ("x", "y", "z", "phi", "theta", "psi")]
+               + [f"loads.F[{i}]" for i in (1, 2, 3)] + [f"loads.M[{i}]" for i in (1, 2, 3)]
+               + ["CL", "Cm", "load_factor"] + [f"gaf[{i}]" for i in range(1, 7)])
+NY = len(ROM_OUTPUTS)  # 27
+LONGITUDINAL = ["motion.x", "motion.z", "motion.theta", "motion.x_dot", "motion.z_dot", "motion.theta_dot",
+                "loads.F[1]", "loads.F[3]", "loads.M[2]", "CL", "Cm", "load_factor"]
+
+
+def save_rom_npz(path: Path, m: dict) -> Path:
+    """Write a ROM npz with the keys of builder.build._save_rom."""
+    np.savez(path, A=m["A"], B=m["B"], B_rate=m["B_rate"], C=m["C"], D=m["D"], D_rate=m["D_rate"],
+             station_x=m["station_x"], output_names=np.array(m["output_names"]), labels=np.array(m["labels"]),
+             direction=np.array(m["direction"]), variant=np.array(m["variant"]))
+    return path
+
+
+def small_rom(seed: int = 3) -> dict:
+    """Random stable r = 6 system, 4 stations, the 27 outputs; motion rows without feedthrough."""
+    rng = np.random.default_rng(seed)
+    a = rng.standard_normal((R, R))
+    a -= (np.max(np.linalg.eigvals(a).real) + 0.3) * np.eye(R)
+    d, d_rate = rng.standard_normal((NY, NG)), rng.standard_normal((NY, NG))
+    d[:12] = 0.0
+    d_rate[:12] = 0.0
+    return {"A": a, "B": rng.standard_normal((R, NG)), "B_rate": 0.1 * rng.standard_normal((R, NG)),
+            "C": rng.standard_normal((NY, R)), "D": d, "D_rate": d_rate,
+            "station_x": np.array([12.0, 3.5, -6.0, -25.0]), "output_names": ROM_OUTPUTS,
+            "labels": [f"mode {i}" for i in range(R)], "direction": "vertical", "variant": "combined"}
+
+
+def zoh_reference(m: dict, g: np.ndarray, g_dot: np.ndarray, h: float) -> np.ndarray:
+    """In-process ZOH reference (scipy expm): y_n = C z_n + D g_n + D' g_dot_n, inputs held on each step."""
+    r, ng = m["A"].shape[0], m["B"].shape[1]
+    big = np.zeros((r + 2 * ng, r + 2 * ng))
+    big[:r, :r] = m["A"] * h
+    big[:r, r:] = np.hstack([m["B"], m["B_rate"]]) * h
+    e = la.expm(big)
+    phi, gam = e[:r, :r], e[:r, r:]
+    v = np.hstack([g, g_dot])
+    z = np.zeros(r)
+    zs = np.empty((len(v), r))
+    for n in range(len(v)):
+        zs[n] = z
+        z = phi @ z + gam @ v[n]
+    return zs @ m["C"].T + g @ m["D"].T + g_dot @ m["D_rate"].T
+
+
+def run_fmu(drv: Driver, g: np.ndarray, g_dot: np.ndarray, h: float, ng: int) -> np.ndarray:
+    """Set the inputs for t_n, read the outputs at t_n, step to t_n + h (inputs held over the step)."""
+    vr_in = [drv.vr[f"gust.w[{i}]"] for i in range(1, ng + 1)] + [drv.vr[f"gust.w_dot[{i}]"] for i in range(1, ng + 1)]
+    vr_out = [drv.vr[n] for n in FMU_OUTPUTS]
+    y = np.empty((len(g), NY))
+    for n in range(len(g)):
+        drv.fmu.setReal(vr_in, list(g[n]) + list(g_dot[n]))
+        y[n] = drv.fmu.getReal(vr_out)
+        drv.fmu.doStep(n * h, h)
+    return y
+
+
+def one_minus_cos(t: np.ndarray, x: np.ndarray, gradient: float, amp: float, speed: float, t0: float):
+    """Station gust velocity (up-gust: negative, z down) and rate of a travelling '1-cos' gust."""
+    s = speed * (t[:, None] - t0) - (x[0] - x)[None, :]
+    inside = (s >= 0) & (s <= 2 * gradient)
+    u = np.where(inside, 0.5 * amp * (1 - np.cos(np.pi * s / gradient)), 0.0)
+    du = np.where(inside, 0.5 * amp * np.pi / gradient * np.sin(np.pi * s / gradient) * speed, 0.0)
+    return -u, -du
+
+
+def rel_error(y: np.ndarray, ref: np.ndarray, cols=None) -> float:
+    cols = range(ref.shape[1]) if cols is None else [FMU_OUTPUTS.index(c) for c in cols]
+    return max(np.max(np.abs(y[:, k] - ref[:, k])) / np.max(np.abs(ref[:, k])) for k in cols)
+
+
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    d = tmp_path_factory.mktemp("coupled_small")
+    m = small_rom()
+    npz = save_rom_npz(d / "rom_combined.npz", m)
+    fmu = build_coupled_rom(d / "out", npz)
+    unz = d / "unzipped"
+    fmpy.extract(str(fmu), str(unz))
+    return m, npz, fmu, unz, fmpy.read_model_description(str(fmu))
+
+
+@pytest.fixture(scope="module")
+def real(coarse_fom, tmp_path_factory):
+    """The real combined ROM of the coarse default aircraft (fewer POD snapshots for speed)."""
+    idn = identify(coarse_fom, check=False)
+    pod_basis = pod(coarse_fom, 10, 2.0)
+    st, n = gust_stations(coarse_fom)
+    rom = build_rom(coarse_fom, "combined", idn, pod_basis, n, st)
+    d = tmp_path_factory.mktemp("coupled_real")
+    m = {"A": rom.A, "B": rom.B, "B_rate": rom.B_rate, "C": rom.C, "D": rom.D, "D_rate": rom.D_rate,
+         "station_x": rom.station_x, "output_names": rom.output_names, "labels": rom.labels,
+         "direction": rom.direction, "variant": rom.variant}
+    npz = save_rom_npz(d / "rom_combined.npz", m)
+    fmu = build_coupled_rom(d / "out", npz)
+    unz = d / "unzipped"
+    fmpy.extract(str(fmu), str(unz))
+    return rom, m, fmu, unz, fmpy.read_model_description(str(fmu)), coarse_fom.speed
+
+
+def tamper(small, tmp_path: Path, npz_bytes: bytes | None = None, sha: str | None = None) -> Driver:
+    """Instance of an extracted copy of the small FMU with a replaced resource and/or checksum."""
+    _, _, _, unz, md = small
+    copy = tmp_path / "fmu"
+    shutil.copytree(unz, copy)
+    if npz_bytes is not None:
+        (copy / "resources" / rr.RESOURCE_NAME).write_bytes(npz_bytes)
+    if sha is not None:
+        opts_path = copy / "resources" / "gustrom_options.json"
+        opts = json.loads(opts_path.read_text())
+        opts["rom_sha256"] = sha
+        opts_path.write_text(json.dumps(opts))
+    return Driver(copy, md)
+
+
+def expect_init_error(drv: Driver, text: str) -> None:
+    with pytest.raises(FMICallException) as info:
+        drv.init()
+    assert info.value.status == 3  # fmi2Error, not fmi2Fatal
+    errors = [m for s, m in drv.messages if s == 3]
+    assert errors and text in errors[0], drv.messages
+    drv.fmu.freeInstance()
+
+
+# ---------------------------------------------------------------------------------------------
+def test_output_map_is_explicit_and_matches_trace_layout() -> None:
+    from builder.time_domain import trace_layout
+    names, units = trace_layout()
+    assert list(rr.ROM_OUTPUT_NAMES) == names == ROM_OUTPUTS
+    assert list(rr.FMU_OUTPUT_NAMES) == FMU_OUTPUTS
+    for rom_name, _, unit, _ in rr.OUTPUTS:
+        assert unit == {"N m": "N.m"}.get(units[rom_name], units[rom_name])
+
+
+def test_expm_matches_scipy() -> None:
+    rng = np.random.default_rng(0)
+    for scale in (1e-3, 0.5, 5.0, 80.0):
+        m = rng.standard_normal((20, 20)) * scale / 4
+        ref = la.expm(m)
+        assert np.max(np.abs(rr.expm(m) - ref)) <= 1e-13 * np.max(np.abs(ref))
+
+
+def test_model_description_validates_with_units_and_dependencies(small) -> None:
+    m, _, fmu, _, md = small
+    assert validate_fmu(str(fmu)) == []
+    var = {v.name: v for v in md.modelVariables}
+    w = [f"gust.w[{i}]" for i in range(1, NG + 1)]
+    wd = [f"gust.w_dot[{i}]" for i in range(1, NG + 1)]
+    for name in w:
+        assert var[name].causality == "input" and var[name].unit == "m/s"
+    for name in wd:
+        assert var[name].causality == "input" and var[name].unit == "m/s2"
+    for _, name, unit, _ in rr.OUTPUTS:
+        assert var[name].causality == "output" and var[name].unit == unit and var[name].description
+    for i in range(1, NG + 1):
+        assert var[f"station.x[{i}]"].causality == "calculatedParameter"
+        assert var[f"station.x[{i}]"].variability == "fixed"
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+    for name in FMU_OUTPUTS[:12]:  # no feedthrough: the state carries the motion
+        assert deps[name] == []
+    for name in FMU_OUTPUTS[12:]:  # feedthrough through D and D'
+        assert deps[name] == sorted(w + wd)
+    root = ET.fromstring(zip_entry(fmu, "modelDescription.xml"))
+    gaf_unit = [u for u in root.iter("Unit") if u.get("name") == rr.GAF_UNIT][0]
+    assert gaf_unit.find("BaseUnit") is None  # sqrt(kg): no integer SI exponents
+    assert root.find("UnitDefinitions/Unit[@name='N.m']/BaseUnit").attrib == {"kg": "1", "m": "2", "s": "-2"}
+
+
+def zip_entry(fmu: Path, name: str) -> bytes:
+    import zipfile
+    with zipfile.ZipFile(fmu) as zf:
+        return zf.read(name)
+
+
+def test_station_positions_and_start_outputs(small) -> None:
+    m, _, _, unz, md = small
+    drv = Driver(unz, md)
+    drv.init({"gust.w[2]": -1.5, "gust.w_dot[3]": 0.25})
+    np.testing.assert_array_equal(drv.get([f"station.x[{i}]" for i in range(1, NG + 1)]), m["station_x"])
+    g, gd = np.array([0.0, -1.5, 0.0, 0.0]), np.array([0.0, 0.0, 0.25, 0.0])
+    np.testing.assert_allclose(drv.get(FMU_OUTPUTS), m["D"] @ g + m["D_rate"] @ gd, rtol=1e-14, atol=1e-14)
+    drv.close()
+
+
+def test_reproducible_bytes_and_canonical_resource(small, tmp_path) -> None:
+    m, npz, fmu, _, _ = small
+    again = build_coupled_rom(tmp_path / "a", npz)
+    resaved = build_coupled_rom(tmp_path / "b", save_rom_npz(tmp_path / "other_name.npz", m))
+    assert again.name == "CoupledGustROM.fmu"
+    assert again.read_bytes() == fmu.read_bytes() == resaved.read_bytes()
+    other = dict(m, A=m["A"] * (1 + 1e-15))
+    changed = build_coupled_rom(tmp_path / "c", save_rom_npz(tmp_path / "changed.npz", other))
+    assert changed.read_bytes() != fmu.read_bytes()
+
+
+def test_zoh_matches_expm_reference_to_1e9(small) -> None:
+    m, _, _, unz, md = small
+    rng = np.random.default_rng(7)
+    h, n = 0.02, 250
+    g, gd = rng.standard_normal((n, NG)), rng.standard_normal((n, NG))
+    drv = Driver(unz, md)
+    drv.init()
+    y = run_fmu(drv, g, gd, h, NG)
+    drv.close()
+    ref = zoh_reference(m, g, gd, h)
+    assert rel_error(y, ref) < 1e-9
+
+
+def test_variable_step_sizes_are_exact(small) -> None:
+    m, _, _, unz, md = small
+    drv = Driver(unz, md)
+    drv.init()
+    steps = [0.01, 0.03, 0.01, 0.2, 0.03] * 8
+    vr_in = [drv.vr[f"gust.w[{i}]"] for i in range(1, NG + 1)] + [drv.vr[f"gust.w_dot[{i}]"] for i in range(1, NG + 1)]
+    rng = np.random.default_rng(11)
+    z, t = np.zeros(R), 0.0
+    bb = np.hstack([m["B"], m["B_rate"]])
+    for h in steps:
+        v = rng.standard_normal(2 * NG)
+        drv.fmu.setReal(vr_in, list(v))
+        drv.fmu.doStep(t, h)
+        t += h
+        big = np.zeros((R + 2 * NG, R + 2 * NG))
+        big[:R, :R], big[:R, R:] = m["A"] * h, bb * h
+        e = la.expm(big)
+        z = e[:R, :R] @ z + e[:R, R:] @ v
+        expected = m["C"] @ z + m["D"] @ v[:NG] + m["D_rate"] @ v[NG:]
+        np.testing.assert_allclose(drv.get(FMU_OUTPUTS), expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+    drv.close()
+
+
+def test_outputs_have_direct_feedthrough(small) -> None:
+    m, _, _, unz, md = small
+    drv = Driver(unz, md)
+    drv.init()
+    drv.set("gust.w[1]", 2.0)
+    drv.fmu.doStep(0.0, 0.1)
+    y1 = drv.get(FMU_OUTPUTS)
+    drv.set("gust.w[1]", 0.0)  # new input without a step: only the D g part changes
+    y2 = drv.get(FMU_OUTPUTS)
+    np.testing.assert_allclose(y1 - y2, 2.0 * m["D"][:, 0], rtol=1e-12, atol=1e-12)
+    drv.close()
+
+
+def test_real_rom_zoh_reference_and_validation(real) -> None:
+    rom, m, fmu, unz, md, speed = real
+    assert validate_fmu(str(fmu)) == []
+    ng = rom.B.shape[1]
+    assert sum(1 for v in md.modelVariables if v.causality == "input") == 2 * ng
+    h, n = 0.004, 150
+    t = h * np.arange(n)
+    g, gd = one_minus_cos(t, rom.station_x, 30.0, 10.0, speed, 0.0)
+    drv = Driver(unz, md)
+    drv.init()
+    y = run_fmu(drv, g, gd, h, ng)
+    drv.close()
+    ref = zoh_reference(m, g, gd, h)
+    assert rel_error(y, ref, LONGITUDINAL) < 1e-9
+    assert np.max(np.abs(y[:, FMU_OUTPUTS.index("load_factor")])) > 1e-3  # a real response
+
+
+def test_real_rom_converges_linearly_to_first_order_hold(real) -> None:
+    rom, _, _, unz, md, speed = real
+    ng = rom.B.shape[1]
+    t_end, errors = 0.6, []
+    hs = (4e-3, 2e-3, 1e-3)
+    for h in hs:
+        t = h * np.arange(int(round(t_end / h)) + 1)
+        g, gd = one_minus_cos(t, rom.station_x, 60.0, 10.0, speed, 0.0)
+        drv = Driver(unz, md)
+        drv.init()
+        y = run_fmu(drv, g, gd, h, ng)
+        drv.close()
+        foh = rom.simulate(g, gd, h)  # ReducedModel: exact first-order hold
+        errors.append(rel_error(y, foh, LONGITUDINAL))
+    ratios = [errors[i] / errors[i + 1] for i in range(len(hs) - 1)]
+    assert errors[0] < 0.05 and errors[-1] < errors[0]
+    assert all(1.7 < q < 2.3 for q in ratios), (errors, ratios)
+
+
+def test_one_process_with_gust_generator_instances_independent(small, tmp_path) -> None:
+    m, _, _, unz, md = small
+    gust_fmu = build_gust_generator(tmp_path / "gust", n_stations=NG)
+    gust_dir = tmp_path / "gust_unzipped"
+    fmpy.extract(str(gust_fmu), str(gust_dir))
+    gmd = fmpy.read_model_description(str(gust_fmu))
+    mods = {p.name for p in (gust_dir / "resources").glob("*.py")} & {p.name for p in (unz / "resources").glob("*.py")}
+    assert not mods  # no shared module names
+    speed, gradient, amp, h, n = 250.0, 20.0, 8.0, 0.005, 80
+    gen = Driver(gust_dir, gmd)
+    start = {"amplitude": amp, "H": gradient, "airspeed": speed, "t_start": 0.0}
+    start.update({f"station.x[{i + 1}]": x for i, x in enumerate(m["station_x"])})
+    gen.init(start)
+    rom_a, rom_b = Driver(unz, md), Driver(unz, md)
+    rom_a.init()
+    rom_b.init()
+    names_w = [f"gust.w[{i}]" for i in range(1, NG + 1)] + [f"gust.w_dot[{i}]" for i in range(1, NG + 1)]
+    vr_in = [rom_a.vr[k] for k in names_w]
+    ya, yb = np.empty((n, NY)), np.empty((n, NY))
+    for k in range(n):
+        v = gen.get(names_w)                       # gust at t_k, connected one to one
+        rom_a.fmu.setReal(vr_in, list(v))
+        rom_b.fmu.setReal(vr_in, list(-0.5 * v))   # a second, independent instance
+        ya[k], yb[k] = rom_a.get(FMU_OUTPUTS), rom_b.get(FMU_OUTPUTS)
+        for drv in (gen, rom_a, rom_b):
+            drv.fmu.doStep(k * h, h)
+    g, gd = one_minus_cos(h * np.arange(n), m["station_x"], gradient, amp, speed, 0.0)
+    ref = zoh_reference(m, g, gd, h)
+    assert np.abs(g).max() > 0.9 * amp
+    assert rel_error(ya, ref) < 1e-9
+    assert rel_error(yb, -0.5 * ref) < 1e-9
+    for drv in (gen, rom_a, rom_b):
+        drv.close()
+
+
+# ---------------------------------------------------------------------------------------------
+def test_flipped_bytes_in_resource_give_fmi2error_host_survives(small, tmp_path) -> None:
+    _, _, _, unz, md = small
+    data = bytearray((unz / "resources" / rr.RESOURCE_NAME).read_bytes())
+    for k in range(200, 210):
+        data[k] ^= 0xFF
+    expect_init_error(tamper(small, tmp_path, npz_bytes=bytes(data)), "SHA-256")
+    good = Driver(unz, md)  # the host carries on
+    good.init()
+    good.fmu.doStep(0.0, 0.01)
+    good.close()
+
+
+def test_wrong_checksum_gives_fmi2error(small, tmp_path) -> None:
+    expect_init_error(tamper(small, tmp_path, sha="0" * 64), "SHA-256")
+
+
+def _variant(small, **changes) -> bytes:
+    m = {**small[0], **changes}
+    import io
+    buf = io.BytesIO()
+    save_rom_npz(buf, m)
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("changes, text", [
+    ({"A": np.zeros((R, R - 1))}, "'A'"),
+    ({"B_rate": np.zeros((R, NG + 1))}, "'B_rate'"),
+    ({"C": np.zeros((NY, R + 1))}, "'C'"),
+    ({"station_x": np.array([12.0, 3.5, -6.0])}, "'B'"),   # n_g = 3 stations but B is r x 4
+    ({"D": np.full((NY, NG), np.nan)}, "non-finite"),
+    ({"output_names": ROM_OUTPUTS[::-1]}, "output_names"),
+    ({"station_x": np.array([12.0, 3.5, -6.0, -24.0])}, "station_x"),
+    ({"labels": np.array([{"a": 1}], dtype=object)}, "cannot read"),   # pickled objects are refused
+])
+def test_inconsistent_resource_with_valid_checksum_gives_fmi2error(small, tmp_path, changes, text) -> None:
+    data = _variant(small, **changes)
+    expect_init_error(tamper(small, tmp_path, npz_bytes=data, sha=hashlib.sha256(data).hexdigest()), text)
+
+
+def test_station_count_mismatch_gives_fmi2error(small, tmp_path) -> None:
+    m = small[0]
+    data = _variant(small, station_x=np.array([12.0, 3.5, -6.0]), B=m["B"][:, :3], B_rate=m["B_rate"][:, :3],
+                    D=m["D"][:, :3], D_rate=m["D_rate"][:, :3])
+    expect_init_error(tamper(small, tmp_path, npz_bytes=data, sha=hashlib.sha256(data).hexdigest()), "gust stations")
+
+
+def test_builder_rejects_bad_npz(small, tmp_path) -> None:
+    with pytest.raises(FmuExportError, match="'A'"):
+        build_coupled_rom(tmp_path, save_rom_npz(tmp_path / "bad.npz", {**small[0], "A": np.zeros((R, 2))}))
+    with pytest.raises(FmuExportError, match="non-finite"):
+        bad = {**small[0], "B": np.full((R, NG), np.inf)}
+        build_coupled_rom(tmp_path, save_rom_npz(tmp_path / "inf.npz", bad))
+    (tmp_path / "junk.npz").write_bytes(b"not a zip file")
+    with pytest.raises(FmuExportError, match="cannot read"):
+        build_coupled_rom(tmp_path, tmp_path / "junk.npz")
+
+
+def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
+    m, _, _, unz, md = small
+    drv = Driver(unz, md)
+    drv.init()
+    drv.set("gust.w[1]", 1.0)
+    for k in range(5):
+        drv.fmu.doStep(0.01 * k, 0.01)
+    assert np.any(drv.get(FMU_OUTPUTS[:12]) != 0.0)
+    drv.set("gust.w_dot[3]", float("nan"))
+    with pytest.raises(FMICallException) as info:
+        drv.fmu.doStep(0.05, 0.01)
+    assert info.value.status == 3
+    errors = [msg for s, msg in drv.messages if s == 3]
+    assert errors and "'gust.w_dot[3]'" in errors[0]
+    with pytest.raises(FMICallException):  # stays in the error state until reset
+        drv.fmu.doStep(0.05, 0.01)
+    drv.fmu.reset()
+    drv.init()
+    np.testing.assert_array_equal(drv.get(FMU_OUTPUTS), np.zeros(NY))  # z = 0, inputs 0
+    g = np.zeros((20, NG))
+    g[:, 1] = 1.0
+    y = run_fmu(drv, g, np.zeros_like(g), 0.01, NG)
+    assert rel_error(y, zoh_reference(m, g, np.zeros_like(g), 0.01)) < 1e-9  # a fresh run
+    drv.close()
+
+
+def test_nan_input_at_initialisation_gives_fmi2error(small) -> None:
+    _, _, _, unz, md = small
+    drv = Driver(unz, md)
+    with pytest.raises(FMICallException) as info:
+        drv.init({"gust.w[4]": float("inf")})
+    assert info.value.status == 3
+    assert any("'gust.w[4]'" in msg for s, msg in drv.messages if s == 3)
+    drv.fmu.freeInstance()
