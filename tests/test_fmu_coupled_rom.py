@@ -35,6 +35,37 @@ NY = len(ROM_OUTPUTS)  # 27
 LONGITUDINAL = ["motion.x", "motion.z", "motion.theta", "motion.x_dot", "motion.z_dot", "motion.theta_dot",
                 "loads.F[1]", "loads.F[3]", "loads.M[2]", "CL", "Cm", "load_factor"]
 
+# Every instance is freed even when a test fails: pythonfmu instances still alive at process exit
+# (from several extracted copies of an FMU) can corrupt the heap during interpreter shutdown.
+_OPEN: list[Driver] = []
+
+
+def open_fmu(unzipdir: Path, md) -> Driver:
+    drv = Driver(unzipdir, md)
+    _OPEN.append(drv)
+    return drv
+
+
+def release(drv: Driver) -> None:
+    """fmi2FreeInstance (any state)."""
+    if drv in _OPEN:
+        _OPEN.remove(drv)
+        drv.fmu.freeInstance()
+
+
+def close(drv: Driver) -> None:
+    """fmi2Terminate + fmi2FreeInstance."""
+    if drv in _OPEN:
+        _OPEN.remove(drv)
+        drv.close()
+
+
+@pytest.fixture(autouse=True)
+def _free_instances():
+    yield
+    while _OPEN:
+        release(_OPEN[-1])
+
 
 def save_rom_npz(path: Path, m: dict) -> Path:
     """Write a ROM npz with the keys of builder.build._save_rom."""
@@ -143,7 +174,7 @@ def tamper(small, tmp_path: Path, npz_bytes: bytes | None = None, sha: str | Non
         opts = json.loads(opts_path.read_text())
         opts["rom_sha256"] = sha
         opts_path.write_text(json.dumps(opts))
-    return Driver(copy, md)
+    return open_fmu(copy, md)
 
 
 def expect_init_error(drv: Driver, text: str) -> None:
@@ -152,7 +183,7 @@ def expect_init_error(drv: Driver, text: str) -> None:
     assert info.value.status == 3  # fmi2Error, not fmi2Fatal
     errors = [m for s, m in drv.messages if s == 3]
     assert errors and text in errors[0], drv.messages
-    drv.fmu.freeInstance()
+    release(drv)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -207,12 +238,12 @@ def zip_entry(fmu: Path, name: str) -> bytes:
 
 def test_station_positions_and_start_outputs(small) -> None:
     m, _, _, unz, md = small
-    drv = Driver(unz, md)
+    drv = open_fmu(unz, md)
     drv.init({"gust.w[2]": -1.5, "gust.w_dot[3]": 0.25})
     np.testing.assert_array_equal(drv.get([f"station.x[{i}]" for i in range(1, NG + 1)]), m["station_x"])
     g, gd = np.array([0.0, -1.5, 0.0, 0.0]), np.array([0.0, 0.0, 0.25, 0.0])
     np.testing.assert_allclose(drv.get(FMU_OUTPUTS), m["D"] @ g + m["D_rate"] @ gd, rtol=1e-14, atol=1e-14)
-    drv.close()
+    close(drv)
 
 
 def test_reproducible_bytes_and_canonical_resource(small, tmp_path) -> None:
@@ -231,17 +262,17 @@ def test_zoh_matches_expm_reference_to_1e9(small) -> None:
     rng = np.random.default_rng(7)
     h, n = 0.02, 250
     g, gd = rng.standard_normal((n, NG)), rng.standard_normal((n, NG))
-    drv = Driver(unz, md)
+    drv = open_fmu(unz, md)
     drv.init()
     y = run_fmu(drv, g, gd, h, NG)
-    drv.close()
+    close(drv)
     ref = zoh_reference(m, g, gd, h)
     assert rel_error(y, ref) < 1e-9
 
 
 def test_variable_step_sizes_are_exact(small) -> None:
     m, _, _, unz, md = small
-    drv = Driver(unz, md)
+    drv = open_fmu(unz, md)
     drv.init()
     steps = [0.01, 0.03, 0.01, 0.2, 0.03] * 8
     vr_in = [drv.vr[f"gust.w[{i}]"] for i in range(1, NG + 1)] + [drv.vr[f"gust.w_dot[{i}]"] for i in range(1, NG + 1)]
@@ -259,12 +290,12 @@ def test_variable_step_sizes_are_exact(small) -> None:
         z = e[:R, :R] @ z + e[:R, R:] @ v
         expected = m["C"] @ z + m["D"] @ v[:NG] + m["D_rate"] @ v[NG:]
         np.testing.assert_allclose(drv.get(FMU_OUTPUTS), expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
-    drv.close()
+    close(drv)
 
 
 def test_outputs_have_direct_feedthrough(small) -> None:
     m, _, _, unz, md = small
-    drv = Driver(unz, md)
+    drv = open_fmu(unz, md)
     drv.init()
     drv.set("gust.w[1]", 2.0)
     drv.fmu.doStep(0.0, 0.1)
@@ -272,7 +303,7 @@ def test_outputs_have_direct_feedthrough(small) -> None:
     drv.set("gust.w[1]", 0.0)  # new input without a step: only the D g part changes
     y2 = drv.get(FMU_OUTPUTS)
     np.testing.assert_allclose(y1 - y2, 2.0 * m["D"][:, 0], rtol=1e-12, atol=1e-12)
-    drv.close()
+    close(drv)
 
 
 def test_real_rom_zoh_reference_and_validation(real) -> None:
@@ -283,10 +314,10 @@ def test_real_rom_zoh_reference_and_validation(real) -> None:
     h, n = 0.004, 150
     t = h * np.arange(n)
     g, gd = one_minus_cos(t, rom.station_x, 30.0, 10.0, speed, 0.0)
-    drv = Driver(unz, md)
+    drv = open_fmu(unz, md)
     drv.init()
     y = run_fmu(drv, g, gd, h, ng)
-    drv.close()
+    close(drv)
     ref = zoh_reference(m, g, gd, h)
     assert rel_error(y, ref, LONGITUDINAL) < 1e-9
     assert np.max(np.abs(y[:, FMU_OUTPUTS.index("load_factor")])) > 1e-3  # a real response
@@ -300,10 +331,10 @@ def test_real_rom_converges_linearly_to_first_order_hold(real) -> None:
     for h in hs:
         t = h * np.arange(int(round(t_end / h)) + 1)
         g, gd = one_minus_cos(t, rom.station_x, 60.0, 10.0, speed, 0.0)
-        drv = Driver(unz, md)
+        drv = open_fmu(unz, md)
         drv.init()
         y = run_fmu(drv, g, gd, h, ng)
-        drv.close()
+        close(drv)
         foh = rom.simulate(g, gd, h)  # ReducedModel: exact first-order hold
         errors.append(rel_error(y, foh, LONGITUDINAL))
     ratios = [errors[i] / errors[i + 1] for i in range(len(hs) - 1)]
@@ -320,11 +351,11 @@ def test_one_process_with_gust_generator_instances_independent(small, tmp_path) 
     mods = {p.name for p in (gust_dir / "resources").glob("*.py")} & {p.name for p in (unz / "resources").glob("*.py")}
     assert not mods  # no shared module names
     speed, gradient, amp, h, n = 250.0, 20.0, 8.0, 0.005, 80
-    gen = Driver(gust_dir, gmd)
+    gen = open_fmu(gust_dir, gmd)
     start = {"amplitude": amp, "H": gradient, "airspeed": speed, "t_start": 0.0}
     start.update({f"station.x[{i + 1}]": x for i, x in enumerate(m["station_x"])})
     gen.init(start)
-    rom_a, rom_b = Driver(unz, md), Driver(unz, md)
+    rom_a, rom_b = open_fmu(unz, md), open_fmu(unz, md)
     rom_a.init()
     rom_b.init()
     names_w = [f"gust.w[{i}]" for i in range(1, NG + 1)] + [f"gust.w_dot[{i}]" for i in range(1, NG + 1)]
@@ -343,7 +374,7 @@ def test_one_process_with_gust_generator_instances_independent(small, tmp_path) 
     assert rel_error(ya, ref) < 1e-9
     assert rel_error(yb, -0.5 * ref) < 1e-9
     for drv in (gen, rom_a, rom_b):
-        drv.close()
+        close(drv)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -353,10 +384,10 @@ def test_flipped_bytes_in_resource_give_fmi2error_host_survives(small, tmp_path)
     for k in range(200, 210):
         data[k] ^= 0xFF
     expect_init_error(tamper(small, tmp_path, npz_bytes=bytes(data)), "SHA-256")
-    good = Driver(unz, md)  # the host carries on
+    good = open_fmu(unz, md)  # the host carries on
     good.init()
     good.fmu.doStep(0.0, 0.01)
-    good.close()
+    close(good)
 
 
 def test_wrong_checksum_gives_fmi2error(small, tmp_path) -> None:
@@ -406,7 +437,7 @@ def test_builder_rejects_bad_npz(small, tmp_path) -> None:
 
 def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
     m, _, _, unz, md = small
-    drv = Driver(unz, md)
+    drv = open_fmu(unz, md)
     drv.init()
     drv.set("gust.w[1]", 1.0)
     for k in range(5):
@@ -427,14 +458,14 @@ def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
     g[:, 1] = 1.0
     y = run_fmu(drv, g, np.zeros_like(g), 0.01, NG)
     assert rel_error(y, zoh_reference(m, g, np.zeros_like(g), 0.01)) < 1e-9  # a fresh run
-    drv.close()
+    close(drv)
 
 
 def test_nan_input_at_initialisation_gives_fmi2error(small) -> None:
     _, _, _, unz, md = small
-    drv = Driver(unz, md)
+    drv = open_fmu(unz, md)
     with pytest.raises(FMICallException) as info:
         drv.init({"gust.w[4]": float("inf")})
     assert info.value.status == 3
     assert any("'gust.w[4]'" in msg for s, msg in drv.messages if s == 3)
-    drv.fmu.freeInstance()
+    release(drv)
