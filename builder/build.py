@@ -7,6 +7,7 @@ with ``BUILD_FAILED.txt`` naming the stage and the reason. Layout (DESIGN §7):
     OUT/aircraft.toml            the resolved aircraft definition
     OUT/rom/rom_<variant>.npz    ROM matrices (combined, emd, pod) ; OUT/rom/modes.json
     OUT/rom/traces/*.csv         ROM traces of every case
+    OUT/fmus/*.fmu               CoupledGustROM, GustGenerator (at the ROM's stations), FlightDynamics6DOF
     OUT/reference/<case>.csv     FOM traces (time first, SI units in the header)
     OUT/report/index.md + PNG    the report (:mod:`builder.report`)
     OUT/summary.json             sizes, costs, timings, modes, validation errors
@@ -67,6 +68,28 @@ def _save_rom(rom: ReducedModel, path: Path) -> None:
              direction=np.array(rom.direction), variant=np.array(rom.variant))
 
 
+def flight_dynamics_start_values(fom: FullOrderModel) -> dict[str, float]:
+    """FlightDynamics6DOF parameters of the aircraft: mass, inertia, trim state, trim loads, added mass.
+
+    The FOM's loads contain D_ȧ ȧ with ȧ = (dΔV/dt, ω̇) and ΔV = −(ν_t − ν_t0), i.e. D_ȧ S ν̇
+    with S = diag(−1, −1, −1, 1, 1, 1); the 6-DOF block writes that term as −M_add ν̇, so
+    M_add = −D_ȧ S.
+    """
+    ac = fom.aircraft
+    J = np.asarray(ac.mass.inertia)
+    tr = fom.trim
+    values = {"mass": ac.mass.mass, "Ixx": J[0, 0], "Iyy": J[1, 1], "Izz": J[2, 2], "Ixz": -J[0, 2],
+              "U0": fom.speed, "alpha0": tr.steady.alpha, "altitude0": ac.flight.altitude, "thrust": tr.thrust}
+    for i in range(3):
+        values[f"trim.F[{i + 1}]"] = tr.steady.loads[i]
+        values[f"trim.M[{i + 1}]"] = tr.steady.loads[3 + i]
+    m_add = -fom.aero.D_adot @ np.diag([-1.0, -1.0, -1.0, 1.0, 1.0, 1.0])
+    for i in range(6):
+        for j in range(6):
+            values[f"added_mass[{i + 1},{j + 1}]"] = m_add[i, j]
+    return {k: float(v) for k, v in values.items()}
+
+
 def lfd_solve_seconds(fom: FullOrderModel, repeats: int = 5) -> float:
     """Seconds of one LFD solve at a new complex frequency, set-up included (mean of ``repeats``)."""
     rhs = np.ones(fom.n_fluid, complex)
@@ -102,7 +125,7 @@ class Builder:
             shutil.rmtree(self.tmp)
         (self.tmp / "rom" / "traces").mkdir(parents=True)
         (self.tmp / "reference").mkdir()
-        steps = ["assemble", "identify", "pod", "rom", "cases", "cost", "write"]
+        steps = ["assemble", "identify", "pod", "rom", "cases", "cost", "fmus", "write"]
         bar = tqdm(total=len(steps), desc="gustrom build", unit="stage")
         try:
             fom = self.stage("assemble", lambda: assemble(self.o.aircraft, self.o.preset)); bar.update()
@@ -113,6 +136,7 @@ class Builder:
             roms = self.stage("rom", lambda: self.make_roms(fom, idn, pod_basis, fixed_pod)); bar.update()
             self.stage("cases", lambda: self.run_cases(fom, roms)); bar.update()
             self.stage("cost", lambda: self.cost(fom, idn, pod_basis, roms)); bar.update()
+            self.stage("fmus", lambda: self.export_fmus(fom, roms)); bar.update()
             self.stage("write", lambda: self.write(fom, idn, pod_basis, roms)); bar.update()
         except BuildError as exc:
             (self.tmp / "BUILD_FAILED.txt").write_text(f"{exc}\n\n{traceback.format_exc()}")
@@ -184,6 +208,21 @@ class Builder:
             "paper": {"build_lfd": 80, "fom_lfd": 48},
         }
         self.summary["fourier_vs_time_domain"] = {"case": "gust_H58", "rom": "combined", "max_rel_difference": fd_err}
+
+    def export_fmus(self, fom: FullOrderModel, roms: dict[str, ReducedModel]) -> None:
+        """OUT/fmus: CoupledGustROM (combined ROM), GustGenerator at its stations, FlightDynamics6DOF."""
+        from .fmu_export import build_coupled_rom, build_flight_dynamics, build_gust_generator
+        out = self.tmp / "fmus"
+        out.mkdir()
+        npz = self.tmp / "rom" / "rom_combined.npz"
+        _save_rom(roms["combined"], npz)
+        build_coupled_rom(out, npz)
+        st = roms["combined"].station_x
+        gust_values = {"airspeed": fom.speed, "altitude": fom.aircraft.flight.altitude, "direction": 1}
+        gust_values.update({f"station.x[{i + 1}]": float(x) for i, x in enumerate(st)})
+        build_gust_generator(out, n_stations=len(st), start_values=gust_values)
+        build_flight_dynamics(out, start_values=flight_dynamics_start_values(fom))
+        self.summary["fmus"] = sorted(p.name for p in out.glob("*.fmu"))
 
     def write(self, fom: FullOrderModel, idn: Identification, pod_basis: PODBasis, roms) -> None:
         tmp = self.tmp

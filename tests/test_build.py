@@ -17,7 +17,8 @@ def test_layout_and_summary(built):
     out, s = built
     for rel in ("aircraft.toml", "summary.json", "rom/rom_combined.npz", "rom/rom_emd.npz", "rom/rom_pod.npz",
                 "rom/modes.json", "reference/gust_H9.csv", "reference/gust_H107.csv", "reference/initial_pitch.csv",
-                "reference/fixed_gust_H58.csv", "reference/design_gust_H58.csv", "report/index.md"):
+                "reference/fixed_gust_H58.csv", "reference/design_gust_H58.csv", "report/index.md",
+                "fmus/CoupledGustROM.fmu", "fmus/GustGenerator.fmu", "fmus/FlightDynamics6DOF.fmu"):
         assert (out / rel).exists(), rel
     assert not (out.parent / "out.partial").exists()
     on_disk = json.loads((out / "summary.json").read_text())
@@ -30,6 +31,17 @@ def test_layout_and_summary(built):
     assert {"case", "quantity", "peak_rel_error", "nrmse", "tolerance", "passed"} <= set(rows[0])
     header = (out / "reference/gust_H58.csv").read_text().splitlines()[0]
     assert header.startswith("time [s],") and "Fz [N]" in header
+
+
+def test_fmus_validate_and_carry_the_roms_stations(built):
+    import fmpy
+    from fmpy.validation import validate_fmu
+    out, s = built
+    for name in ("CoupledGustROM", "GustGenerator", "FlightDynamics6DOF"):
+        assert validate_fmu(str(out / "fmus" / f"{name}.fmu")) == [], name
+    md = fmpy.read_model_description(str(out / "fmus" / "GustGenerator.fmu"))
+    n_out = sum(1 for v in md.modelVariables if v.name.startswith("gust.w["))
+    assert n_out == s["rom"]["gust_stations"]
 
 
 def test_tolerances_met_and_deficiency_shown(built):
