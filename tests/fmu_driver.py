@@ -4,6 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
 
 from fmpy.simulation import instantiate_fmu
 
@@ -48,3 +50,13 @@ class Driver:
     def close(self) -> None:
         self.fmu.terminate()
         self.fmu.freeInstance()
+
+    def rejected_start_values(self, start: dict) -> FMICallException:
+        """Set ``start`` during initialisation; exitInitializationMode must fail: the exception."""
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for k, v in start.items():
+            self.set(k, v)
+        with pytest.raises(FMICallException) as info:
+            self.fmu.exitInitializationMode()
+        return info.value

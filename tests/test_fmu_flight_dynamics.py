@@ -142,13 +142,7 @@ BAD = [
 def test_bad_parameters_give_fmi2error(unzipped, start, name) -> None:
     d, md = unzipped
     drv = Driver(d, md)
-    drv.fmu.setupExperiment(startTime=0.0)
-    drv.fmu.enterInitializationMode()
-    for k, v in start.items():
-        drv.set(k, v)
-    with pytest.raises(FMICallException) as info:
-        drv.fmu.exitInitializationMode()
-    assert info.value.status == 3
+    assert drv.rejected_start_values(start).status == 3  # fmi2Error, not fmi2Fatal
     assert any(s == 3 and name in m for s, m in drv.messages)
     drv.fmu.freeInstance()
 

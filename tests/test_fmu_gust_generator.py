@@ -153,13 +153,7 @@ BAD = [
 def test_bad_parameters_give_fmi2error_naming_the_variable(unzipped, start, name) -> None:
     d, md = unzipped
     drv = Driver(d, md)
-    drv.fmu.setupExperiment(startTime=0.0)
-    drv.fmu.enterInitializationMode()
-    for k, v in start.items():
-        drv.set(k, v)
-    with pytest.raises(FMICallException) as info:
-        drv.fmu.exitInitializationMode()
-    assert info.value.status == 3  # fmi2Error, not fmi2Fatal
+    assert drv.rejected_start_values(start).status == 3  # fmi2Error, not fmi2Fatal
     errors = [m for s, m in drv.messages if s == 3]
     assert errors and name in errors[0]
     # the host survives and the instance recovers after fmi2Reset
