@@ -5,7 +5,7 @@ finished, so a failed build never leaves output that looks complete; it leaves `
 with ``BUILD_FAILED.txt`` naming the stage and the reason. Layout (DESIGN §7):
 
     OUT/aircraft.toml            the resolved aircraft definition
-    OUT/rom/rom_<variant>.npz    ROM matrices (combined, emd, pod) ; OUT/rom/modes.json
+    OUT/rom/rom_<variant>.npz    ROM matrices (combined, emd, pod, aero) ; OUT/rom/modes.json
     OUT/rom/traces/*.csv         ROM traces of every case
     OUT/fmus/*.fmu               CoupledGustROM, GustGenerator (at the ROM's stations), FlightDynamics6DOF
     OUT/reference/<case>.csv     FOM traces (time first, SI units in the header)
@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from .aero_rom import build_aero_rom
 from .aircraft import to_toml
 from .cases import GUST_H, LINEAR_AMPLITUDE, CaseResult, compare, fixed_aircraft_case, fom_gust, gust_case, \
     initial_pitch_case, rom_trace, station_gust
@@ -136,6 +137,7 @@ class Builder:
             roms = self.stage("rom", lambda: self.make_roms(fom, idn, pod_basis, fixed_pod)); bar.update()
             self.stage("cases", lambda: self.run_cases(fom, roms)); bar.update()
             self.stage("cost", lambda: self.cost(fom, idn, pod_basis, roms)); bar.update()
+            self.stage("aero_rom", lambda: self.save_aero_rom(fom, idn, pod_basis, roms))
             self.stage("fmus", lambda: self.export_fmus(fom, roms)); bar.update()
             self.stage("write", lambda: self.write(fom, idn, pod_basis, roms)); bar.update()
         except BuildError as exc:
@@ -223,6 +225,17 @@ class Builder:
         build_gust_generator(out, n_stations=len(st), start_values=gust_values)
         build_flight_dynamics(out, start_values=flight_dynamics_start_values(fom))
         self.summary["fmus"] = sorted(p.name for p in out.glob("*.fmu"))
+
+    def save_aero_rom(self, fom: FullOrderModel, idn: Identification, pod_basis: PODBasis,
+                      roms: dict[str, ReducedModel]) -> None:
+        """OUT/rom/rom_aero.npz: the split system's aerodynamic ROM (:mod:`builder.aero_rom`)."""
+        st = roms["combined"].station_x
+        x = fom.gust_points_stability()[:, 0]
+        from .gust_stations import interpolation_matrix
+        ar = build_aero_rom(fom, idn, pod_basis, interpolation_matrix(x, st), st)
+        np.savez(self.tmp / "rom" / "rom_aero.npz", A=ar.A, B_motion=ar.B_motion, B=ar.B, C=ar.C,
+                 D_motion=ar.D_motion, D=ar.D, D_rate=ar.D_rate, added_mass=ar.added_mass,
+                 station_x=st, direction=np.array("vertical"))
 
     def write(self, fom: FullOrderModel, idn: Identification, pod_basis: PODBasis, roms) -> None:
         tmp = self.tmp

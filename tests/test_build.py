@@ -18,7 +18,8 @@ def test_layout_and_summary(built):
     for rel in ("aircraft.toml", "summary.json", "rom/rom_combined.npz", "rom/rom_emd.npz", "rom/rom_pod.npz",
                 "rom/modes.json", "reference/gust_H9.csv", "reference/gust_H107.csv", "reference/initial_pitch.csv",
                 "reference/fixed_gust_H58.csv", "reference/design_gust_H58.csv", "report/index.md",
-                "fmus/CoupledGustROM.fmu", "fmus/GustGenerator.fmu", "fmus/FlightDynamics6DOF.fmu"):
+                "fmus/CoupledGustROM.fmu", "fmus/GustGenerator.fmu", "fmus/FlightDynamics6DOF.fmu",
+                "rom/rom_aero.npz"):
         assert (out / rel).exists(), rel
     assert not (out.parent / "out.partial").exists()
     on_disk = json.loads((out / "summary.json").read_text())
