@@ -7,7 +7,7 @@ with ``BUILD_FAILED.txt`` naming the stage and the reason. Layout (DESIGN §7):
     OUT/aircraft.toml            the resolved aircraft definition
     OUT/rom/rom_<variant>.npz    ROM matrices (combined, emd, pod, aero) ; OUT/rom/modes.json
     OUT/rom/traces/*.csv         ROM traces of every case
-    OUT/fmus/*.fmu               CoupledGustROM, GustGenerator (at the ROM's stations), FlightDynamics6DOF
+    OUT/fmus/*.fmu               CoupledGustROM, GustROM, GustGenerator (at the ROM's stations), FlightDynamics6DOF
     OUT/reference/<case>.csv     FOM traces (time first, SI units in the header)
     OUT/report/index.md + PNG    the report (:mod:`builder.report`)
     OUT/summary.json             sizes, costs, timings, modes, validation errors
@@ -212,8 +212,8 @@ class Builder:
         self.summary["fourier_vs_time_domain"] = {"case": "gust_H58", "rom": "combined", "max_rel_difference": fd_err}
 
     def export_fmus(self, fom: FullOrderModel, roms: dict[str, ReducedModel]) -> None:
-        """OUT/fmus: CoupledGustROM (combined ROM), GustGenerator at its stations, FlightDynamics6DOF."""
-        from .fmu_export import build_coupled_rom, build_flight_dynamics, build_gust_generator
+        """OUT/fmus: CoupledGustROM (combined ROM), GustROM (aero ROM), GustGenerator at the stations, FlightDynamics6DOF."""
+        from .fmu_export import build_coupled_rom, build_flight_dynamics, build_gust_generator, build_gust_rom
         out = self.tmp / "fmus"
         out.mkdir()
         npz = self.tmp / "rom" / "rom_combined.npz"
@@ -224,6 +224,7 @@ class Builder:
         gust_values.update({f"station.x[{i + 1}]": float(x) for i, x in enumerate(st)})
         build_gust_generator(out, n_stations=len(st), start_values=gust_values)
         build_flight_dynamics(out, start_values=flight_dynamics_start_values(fom))
+        build_gust_rom(out, self.tmp / "rom" / "rom_aero.npz")
         self.summary["fmus"] = sorted(p.name for p in out.glob("*.fmu"))
 
     def save_aero_rom(self, fom: FullOrderModel, idn: Identification, pod_basis: PODBasis,

@@ -724,3 +724,48 @@ def _drop_base_unit(fmu: Path, unit: str) -> None:
 
 
 __all__ += ["build_coupled_rom"]
+
+
+# ---------------------------------------------------------------------------------------------
+# GustROM (aerodynamic ROM of the split system)
+# ---------------------------------------------------------------------------------------------
+def build_gust_rom(out_dir: Path, npz: Path, **kwargs: Any) -> Path:
+    """Build ``GustROM.fmu`` (``fmus/gust_rom.py``) from an aerodynamic-ROM npz.
+
+    The npz (fields of :class:`builder.aero_rom.AeroReducedModel` written with ``np.savez``:
+    A, B_motion, B, C, D_motion, D, D_rate, added_mass, station_x, direction) is read with
+    ``allow_pickle=False`` and checked (``fmus/_aero_rom_resource.check_aero_rom``); a bad file
+    raises :class:`FmuExportError`. The FMU gets
+
+    * n_g as a structural build option (inputs ``motion.dV[1..3]``, ``motion.omega[1..3]``,
+      ``gust.w[1..n_g]``, ``gust.w_dot[1..n_g]`` (``gust.v``/``gust.v_dot`` for a lateral ROM);
+      outputs ``aero.F[1..3]``, ``aero.M[1..3]``; calculated parameters ``station.x[1..n_g]``
+      and ``added_mass[i,j]``);
+    * the matrices as a canonical, byte-reproducible ``resources/gust_rom.npz`` whose SHA-256
+      is written into the build options and checked at instantiation;
+    * output dependencies from the nonzero entries of D_motion, D and D_rate.
+
+    ``kwargs`` go to :func:`build_fmu` (default ``module_prefix`` ``gustrom_gustrom``).
+    """
+    from fmus import _aero_rom_resource as ar
+
+    try:
+        rom = ar.check_aero_rom(ar.load_npz(str(npz)))
+    except ar.AeroRomResourceError as exc:
+        raise FmuExportError(f"{npz}: {exc}") from None
+    resource = ar.canonical_npz(rom)
+    n_g = int(rom["station_x"].size)
+    options = {
+        "n_stations": n_g,
+        "station_x": [float(x) for x in rom["station_x"]],
+        "direction": rom["direction"],
+        "rom_order": int(rom["A"].shape[0]),
+        "rom_resource": ar.RESOURCE_NAME,
+        "rom_sha256": hashlib.sha256(resource).hexdigest(),
+    }
+    kwargs.setdefault("module_prefix", "gustrom_gustrom")
+    return build_fmu(FMUS_DIR / "gust_rom.py", out_dir, resources={ar.RESOURCE_NAME: resource},
+                     options=options, dependencies=ar.direct_dependencies(rom), **kwargs)
+
+
+__all__ += ["build_gust_rom"]

@@ -18,7 +18,7 @@ def test_layout_and_summary(built):
     for rel in ("aircraft.toml", "summary.json", "rom/rom_combined.npz", "rom/rom_emd.npz", "rom/rom_pod.npz",
                 "rom/modes.json", "reference/gust_H9.csv", "reference/gust_H107.csv", "reference/initial_pitch.csv",
                 "reference/fixed_gust_H58.csv", "reference/design_gust_H58.csv", "report/index.md",
-                "fmus/CoupledGustROM.fmu", "fmus/GustGenerator.fmu", "fmus/FlightDynamics6DOF.fmu",
+                "fmus/CoupledGustROM.fmu", "fmus/GustGenerator.fmu", "fmus/FlightDynamics6DOF.fmu", "fmus/GustROM.fmu",
                 "rom/rom_aero.npz"):
         assert (out / rel).exists(), rel
     assert not (out.parent / "out.partial").exists()
@@ -38,7 +38,7 @@ def test_fmus_validate_and_carry_the_roms_stations(built):
     import fmpy
     from fmpy.validation import validate_fmu
     out, s = built
-    for name in ("CoupledGustROM", "GustGenerator", "FlightDynamics6DOF"):
+    for name in ("CoupledGustROM", "GustROM", "GustGenerator", "FlightDynamics6DOF"):
         assert validate_fmu(str(out / "fmus" / f"{name}.fmu")) == [], name
     md = fmpy.read_model_description(str(out / "fmus" / "GustGenerator.fmu"))
     n_out = sum(1 for v in md.modelVariables if v.name.startswith("gust.w["))

@@ -1,0 +1,348 @@
+"""GustROM FMU (aerodynamic ROM of the split system): exact ZOH stepping, model description and
+names matching FlightDynamics6DOF, reproducibility, damaged resources, NaN, reset, and one
+process with CoupledGustROM."""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import shutil
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+import scipy.linalg as la
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+from fmu_driver import Driver
+
+from builder.fmu_export import FmuExportError, build_coupled_rom, build_flight_dynamics, build_gust_rom
+from fmus import _aero_rom_resource as ar
+from fmus import _rom_resource as rr
+
+R, NG = 5, 3
+MOTION = [f"motion.dV[{i}]" for i in (1, 2, 3)] + [f"motion.omega[{i}]" for i in (1, 2, 3)]
+W = [f"gust.w[{i}]" for i in range(1, NG + 1)]
+WD = [f"gust.w_dot[{i}]" for i in range(1, NG + 1)]
+INPUTS = MOTION + W + WD
+OUTPUTS = [f"aero.F[{i}]" for i in (1, 2, 3)] + [f"aero.M[{i}]" for i in (1, 2, 3)]
+
+_OPEN: list[Driver] = []
+
+
+def open_fmu(unzipdir: Path, md) -> Driver:
+    drv = Driver(unzipdir, md)
+    _OPEN.append(drv)
+    return drv
+
+
+def release(drv: Driver) -> None:
+    if drv in _OPEN:
+        _OPEN.remove(drv)
+        drv.fmu.freeInstance()
+
+
+def close(drv: Driver) -> None:
+    if drv in _OPEN:
+        _OPEN.remove(drv)
+        drv.close()
+
+
+@pytest.fixture(autouse=True)
+def _free_instances():
+    yield
+    while _OPEN:
+        release(_OPEN[-1])
+
+
+def small_aero_rom(seed: int = 5) -> dict:
+    """Random stable r = 5 system with 3 stations; output 6 (M_z) without any feedthrough."""
+    rng = np.random.default_rng(seed)
+    a = rng.standard_normal((R, R))
+    a -= (np.max(np.linalg.eigvals(a).real) + 0.3) * np.eye(R)
+    d_motion, d, d_rate = rng.standard_normal((6, 6)), rng.standard_normal((6, NG)), rng.standard_normal((6, NG))
+    d_motion[5], d[5], d_rate[5] = 0.0, 0.0, 0.0
+    d_motion[0, 4] = 0.0
+    return {"A": a, "B_motion": rng.standard_normal((R, 6)), "B": rng.standard_normal((R, NG)),
+            "C": rng.standard_normal((6, R)), "D_motion": d_motion, "D": d, "D_rate": d_rate,
+            "added_mass": rng.standard_normal((6, 6)), "station_x": np.array([8.0, -1.5, -12.0]),
+            "direction": "vertical"}
+
+
+def save_npz(target, m: dict):
+    np.savez(target, **{k: (np.array(v) if k == "direction" else v) for k, v in m.items()})
+    return target
+
+
+def zoh_reference(m: dict, a: np.ndarray, g: np.ndarray, g_dot: np.ndarray, h: float) -> np.ndarray:
+    """In-process ZOH reference (scipy expm), inputs held on each step."""
+    r = m["A"].shape[0]
+    b = np.hstack([m["B_motion"], m["B"]])
+    big = np.zeros((r + b.shape[1],) * 2)
+    big[:r, :r], big[:r, r:] = m["A"] * h, b * h
+    e = la.expm(big)
+    phi, gam = e[:r, :r], e[:r, r:]
+    v = np.hstack([a, g])
+    z = np.zeros(r)
+    zs = np.empty((len(v), r))
+    for n in range(len(v)):
+        zs[n] = z
+        z = phi @ z + gam @ v[n]
+    return zs @ m["C"].T + a @ m["D_motion"].T + g @ m["D"].T + g_dot @ m["D_rate"].T
+
+
+def run_fmu(drv: Driver, u: np.ndarray, h: float) -> np.ndarray:
+    """Set the inputs for t_n, read the outputs at t_n, step to t_n + h."""
+    vr_in = [drv.vr[n] for n in INPUTS]
+    vr_out = [drv.vr[n] for n in OUTPUTS]
+    y = np.empty((len(u), 6))
+    for n in range(len(u)):
+        drv.fmu.setReal(vr_in, list(u[n]))
+        y[n] = drv.fmu.getReal(vr_out)
+        drv.fmu.doStep(n * h, h)
+    return y
+
+
+def rel_error(y: np.ndarray, ref: np.ndarray) -> float:
+    return max(np.max(np.abs(y[:, k] - ref[:, k])) / np.max(np.abs(ref[:, k])) for k in range(ref.shape[1]))
+
+
+def random_inputs(n: int, seed: int = 9) -> np.ndarray:
+    return np.random.default_rng(seed).standard_normal((n, len(INPUTS)))
+
+
+def split(u: np.ndarray):
+    return u[:, :6], u[:, 6:6 + NG], u[:, 6 + NG:]
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    d = tmp_path_factory.mktemp("gust_rom_small")
+    m = small_aero_rom()
+    npz = save_npz(d / "aero_rom.npz", m)
+    fmu = build_gust_rom(d / "out", npz)
+    unz = d / "unzipped"
+    fmpy.extract(str(fmu), str(unz))
+    return m, npz, fmu, unz, fmpy.read_model_description(str(fmu))
+
+
+def tamper(small, tmp_path: Path, npz_bytes: bytes | None = None, sha: str | None = None) -> Driver:
+    _, _, _, unz, md = small
+    copy = tmp_path / "fmu"
+    shutil.copytree(unz, copy)
+    if npz_bytes is not None:
+        (copy / "resources" / ar.RESOURCE_NAME).write_bytes(npz_bytes)
+    if sha is not None:
+        opts_path = copy / "resources" / "gustrom_options.json"
+        opts = json.loads(opts_path.read_text())
+        opts["rom_sha256"] = sha
+        opts_path.write_text(json.dumps(opts))
+    return open_fmu(copy, md)
+
+
+def expect_init_error(drv: Driver, text: str) -> None:
+    with pytest.raises(FMICallException) as info:
+        drv.init()
+    assert info.value.status == 3  # fmi2Error, not fmi2Fatal
+    errors = [msg for s, msg in drv.messages if s == 3]
+    assert errors and text in errors[0], drv.messages
+    release(drv)
+
+
+# ---------------------------------------------------------------------------------------------
+def test_model_description_validates_and_connects_to_flight_dynamics(small, tmp_path) -> None:
+    m, _, fmu, _, md = small
+    assert fmu.name == "GustROM.fmu"
+    assert validate_fmu(str(fmu)) == []
+    var = {v.name: v for v in md.modelVariables}
+    units = {**{n: "m/s" for n in MOTION[:3] + W}, **{n: "rad/s" for n in MOTION[3:]}, **{n: "m/s2" for n in WD},
+             **{n: "N" for n in OUTPUTS[:3]}, **{n: "N.m" for n in OUTPUTS[3:]}}
+    assert sorted(v.name for v in md.modelVariables if v.causality == "input") == sorted(INPUTS)
+    assert sorted(v.name for v in md.modelVariables if v.causality == "output") == sorted(OUTPUTS)
+    for name, unit in units.items():
+        assert var[name].unit == unit and var[name].description
+    for i in range(1, NG + 1):
+        assert var[f"station.x[{i}]"].causality == "calculatedParameter"
+    for i in range(1, 7):
+        for j in range(1, 7):
+            assert var[f"added_mass[{i},{j}]"].causality == "calculatedParameter"
+            assert var[f"added_mass[{i},{j}]"].variability == "fixed"
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+    assert deps["aero.M[3]"] == []
+    assert deps["aero.F[1]"] == sorted(n for n in INPUTS if n != "motion.omega[2]")
+    for name in OUTPUTS[1:5]:
+        assert deps[name] == sorted(INPUTS)
+    # one-to-one connection with FlightDynamics6DOF: its aero inputs and its motion outputs
+    fd = fmpy.read_model_description(str(build_flight_dynamics(tmp_path / "fd")))
+    fd_var = {v.name: v for v in fd.modelVariables}
+    for name in OUTPUTS:
+        assert fd_var[name].causality == "input" and fd_var[name].unit == var[name].unit
+    for name in MOTION:
+        assert fd_var[name].causality == "output" and fd_var[name].unit == var[name].unit
+    for i in range(1, 7):
+        for j in range(1, 7):
+            assert fd_var[f"added_mass[{i},{j}]"].unit == var[f"added_mass[{i},{j}]"].unit
+
+
+def test_parameters_and_start_outputs(small) -> None:
+    m, _, _, unz, md = small
+    drv = open_fmu(unz, md)
+    drv.init({"motion.omega[2]": 0.1, "gust.w[2]": -1.5, "gust.w_dot[3]": 0.25})
+    np.testing.assert_array_equal(drv.get([f"station.x[{i}]" for i in range(1, NG + 1)]), m["station_x"])
+    am = drv.get([f"added_mass[{i},{j}]" for i in range(1, 7) for j in range(1, 7)]).reshape(6, 6)
+    np.testing.assert_array_equal(am, m["added_mass"])
+    a, g, gd = np.zeros(6), np.zeros(NG), np.zeros(NG)
+    a[4], g[1], gd[2] = 0.1, -1.5, 0.25
+    np.testing.assert_allclose(drv.get(OUTPUTS), m["D_motion"] @ a + m["D"] @ g + m["D_rate"] @ gd,
+                               rtol=1e-14, atol=1e-14)
+    close(drv)
+
+
+def test_zoh_matches_expm_reference_to_1e9(small) -> None:
+    m, _, _, unz, md = small
+    h, n = 0.02, 250
+    u = random_inputs(n)
+    drv = open_fmu(unz, md)
+    drv.init()
+    y = run_fmu(drv, u, h)
+    close(drv)
+    assert rel_error(y, zoh_reference(m, *split(u), h)) < 1e-9
+
+
+def test_outputs_follow_inputs_without_a_step(small) -> None:
+    m, _, _, unz, md = small
+    drv = open_fmu(unz, md)
+    drv.init()
+    drv.set("motion.dV[3]", 2.0)
+    drv.fmu.doStep(0.0, 0.1)
+    y1 = drv.get(OUTPUTS)
+    drv.set("motion.dV[3]", 0.0)
+    y2 = drv.get(OUTPUTS)
+    np.testing.assert_allclose(y1 - y2, 2.0 * m["D_motion"][:, 2], rtol=1e-12, atol=1e-12)
+    close(drv)
+
+
+def test_reproducible_bytes(small, tmp_path) -> None:
+    m, npz, fmu, _, _ = small
+    again = build_gust_rom(tmp_path / "a", npz)
+    resaved = build_gust_rom(tmp_path / "b", save_npz(tmp_path / "other.npz", m))
+    assert again.read_bytes() == fmu.read_bytes() == resaved.read_bytes()
+    changed = build_gust_rom(tmp_path / "c", save_npz(tmp_path / "c.npz", dict(m, A=m["A"] * (1 + 1e-15))))
+    assert changed.read_bytes() != fmu.read_bytes()
+
+
+def test_damaged_resource_gives_fmi2error_host_survives(small, tmp_path) -> None:
+    _, _, _, unz, md = small
+    data = bytearray((unz / "resources" / ar.RESOURCE_NAME).read_bytes())
+    for k in range(200, 210):
+        data[k] ^= 0xFF
+    expect_init_error(tamper(small, tmp_path, npz_bytes=bytes(data)), "SHA-256")
+    good = open_fmu(unz, md)
+    good.init()
+    good.fmu.doStep(0.0, 0.01)
+    close(good)
+
+
+def _variant(small, **changes) -> bytes:
+    buf = io.BytesIO()
+    save_npz(buf, {**small[0], **changes})
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("changes, text", [
+    ({"B_motion": np.zeros((R, 5))}, "'B_motion'"),
+    ({"D_rate": np.full((6, NG), np.nan)}, "non-finite"),
+    ({"station_x": np.array([8.0, -1.5, -12.5])}, "station_x"),
+    ({"direction": "lateral"}, "direction"),
+])
+def test_inconsistent_resource_with_valid_checksum_gives_fmi2error(small, tmp_path, changes, text) -> None:
+    data = _variant(small, **changes)
+    expect_init_error(tamper(small, tmp_path, npz_bytes=data, sha=hashlib.sha256(data).hexdigest()), text)
+
+
+def test_builder_rejects_bad_npz(small, tmp_path) -> None:
+    with pytest.raises(FmuExportError, match="'C'"):
+        build_gust_rom(tmp_path, save_npz(tmp_path / "bad.npz", {**small[0], "C": np.zeros((5, R))}))
+    (tmp_path / "junk.npz").write_bytes(b"not a zip file")
+    with pytest.raises(FmuExportError, match="cannot read"):
+        build_gust_rom(tmp_path, tmp_path / "junk.npz")
+
+
+def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
+    m, _, _, unz, md = small
+    drv = open_fmu(unz, md)
+    drv.init()
+    drv.set("motion.omega[1]", 1.0)
+    for k in range(5):
+        drv.fmu.doStep(0.01 * k, 0.01)
+    drv.set("motion.omega[1]", float("nan"))
+    with pytest.raises(FMICallException) as info:
+        drv.fmu.doStep(0.05, 0.01)
+    assert info.value.status == 3
+    errors = [msg for s, msg in drv.messages if s == 3]
+    assert errors and "'motion.omega[1]'" in errors[0]
+    drv.fmu.reset()
+    drv.init()
+    np.testing.assert_array_equal(drv.get(OUTPUTS), np.zeros(6))  # z = 0, inputs 0
+    u = random_inputs(30, seed=4)
+    y = run_fmu(drv, u, 0.01)
+    assert rel_error(y, zoh_reference(m, *split(u), 0.01)) < 1e-9
+    close(drv)
+
+
+def test_nan_input_at_initialisation_gives_fmi2error(small) -> None:
+    _, _, _, unz, md = small
+    drv = open_fmu(unz, md)
+    with pytest.raises(FMICallException) as info:
+        drv.init({"gust.w_dot[2]": float("inf")})
+    assert info.value.status == 3
+    assert any("'gust.w_dot[2]'" in msg for s, msg in drv.messages if s == 3)
+    release(drv)
+
+
+def test_one_process_with_coupled_gust_rom(small, tmp_path) -> None:
+    m, _, _, unz, md = small
+    rng = np.random.default_rng(2)
+    ny, r = len(rr.ROM_OUTPUT_NAMES), 4
+    a = rng.standard_normal((r, r))
+    a -= (np.max(np.linalg.eigvals(a).real) + 0.3) * np.eye(r)
+    cm = {"A": a, "B": rng.standard_normal((r, NG)), "B_rate": rng.standard_normal((r, NG)),
+          "C": rng.standard_normal((ny, r)), "D": rng.standard_normal((ny, NG)),
+          "D_rate": rng.standard_normal((ny, NG))}
+    np.savez(tmp_path / "rom.npz", **cm, station_x=m["station_x"], output_names=np.array(rr.ROM_OUTPUT_NAMES),
+             labels=np.array([f"mode {i}" for i in range(r)]), direction=np.array("vertical"),
+             variant=np.array("combined"))
+    cfmu = build_coupled_rom(tmp_path / "coupled", tmp_path / "rom.npz")
+    cdir = tmp_path / "coupled_unzipped"
+    fmpy.extract(str(cfmu), str(cdir))
+    cmd = fmpy.read_model_description(str(cfmu))
+    mods = {p.name for p in (cdir / "resources").glob("*.py")} & {p.name for p in (unz / "resources").glob("*.py")}
+    assert not mods  # no shared module names
+    coupled, gust = open_fmu(cdir, cmd), open_fmu(unz, md)
+    coupled.init()
+    gust.init()
+    h, n = 0.01, 60
+    u = random_inputs(n, seed=12)
+    vr_in = [gust.vr[k] for k in INPUTS]
+    cvr_in = [coupled.vr[k] for k in W + WD]
+    cvr_out = [coupled.vr[k] for k in rr.FMU_OUTPUT_NAMES]
+    y, yc = np.empty((n, 6)), np.empty((n, ny))
+    for k in range(n):
+        gust.fmu.setReal(vr_in, list(u[k]))
+        coupled.fmu.setReal(cvr_in, list(u[k, 6:]))
+        y[k], yc[k] = gust.get(OUTPUTS), coupled.fmu.getReal(cvr_out)
+        gust.fmu.doStep(k * h, h)
+        coupled.fmu.doStep(k * h, h)
+    close(coupled)
+    close(gust)
+    assert rel_error(y, zoh_reference(m, *split(u), h)) < 1e-9
+    # CoupledGustROM reference: z' = A z + B g + B' g_dot, y = C z + D g + D' g_dot
+    big = np.zeros((r + 2 * NG,) * 2)
+    big[:r, :r], big[:r, r:] = cm["A"] * h, np.hstack([cm["B"], cm["B_rate"]]) * h
+    e = la.expm(big)
+    z, ref = np.zeros(r), np.empty((n, ny))
+    for k in range(n):
+        ref[k] = cm["C"] @ z + cm["D"] @ u[k, 6:6 + NG] + cm["D_rate"] @ u[k, 6 + NG:]
+        z = e[:r, :r] @ z + e[:r, r:] @ u[k, 6:]
+    assert rel_error(yc, ref) < 1e-9
