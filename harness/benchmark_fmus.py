@@ -1,6 +1,6 @@
 """Benchmark of the per-step cost of the gustrom FMUs under fmpy (co-simulation master loop).
 
-    python -m harness.benchmark_fmus [--steps N] [--warmup N] [--json FILE]
+    python -m harness.benchmark_fmus [--steps N] [--warmup N] [--json FILE] [--build OUT]
 
 Each case builds its FMU with :mod:`builder.fmu_export` into a temporary folder, loads it with
 ``fmpy.fmi2.FMU2Slave`` (instantiate, setupExperiment, enter/exitInitializationMode) and runs
@@ -89,6 +89,28 @@ def default_cases(n_stations: int = GUST_STATIONS) -> list[Case]:
         Case("FlightDynamics6DOF", "flight_dynamics", 0.002, FD_INPUTS, _fd_signal,
              internal_steps=math.ceil(0.002 / FD_MAX_STEP - 1e-9)),
     ]
+
+
+def _input_names(fmu_path: Path) -> tuple[str, ...]:
+    md = fmpy.read_model_description(str(fmu_path))
+    return tuple(v.name for v in md.modelVariables if v.causality == "input")
+
+
+def rom_cases(build_out: Path, dt: float = 0.002) -> tuple[list[Case], dict[str, Path]]:
+    """Cases for the ROM FMUs of a ``gustrom build`` output (OUT/fmus): small harmonic inputs."""
+    paths = {"coupled_rom": Path(build_out) / "fmus" / "CoupledGustROM.fmu",
+             "gust_rom": Path(build_out) / "fmus" / "GustROM.fmu"}
+    cases = []
+    for key, label in (("coupled_rom", "CoupledGustROM"), ("gust_rom", "GustROM")):
+        if not paths[key].exists():
+            raise FileNotFoundError(f"{paths[key]} not found: run gustrom build first")
+        names = _input_names(paths[key])
+
+        def signal(t: float, n=len(names)) -> list[float]:
+            return [1e-3 * math.sin(2.0 * math.pi * t + 0.1 * i) for i in range(n)]
+
+        cases.append(Case(f"{label} ({len(names)} in)", key, dt, names, signal))
+    return cases, paths
 
 
 # ---------------------------------------------------------------------------------------------
@@ -215,14 +237,21 @@ def _meta() -> dict:
 
 def run_benchmark(*, steps: int = DEFAULT_STEPS, warmup: int = DEFAULT_WARMUP,
                   n_stations: int = GUST_STATIONS, cases: Optional[Sequence[Case]] = None,
-                  work_dir: Optional[Path] = None) -> dict:
-    """Build both FMUs and run every case. ``work_dir``: keep the FMUs there (else a temp folder)."""
+                  work_dir: Optional[Path] = None, build_out: Optional[Path] = None) -> dict:
+    """Build both FMUs and run every case. ``work_dir``: keep the FMUs there (else a temp folder).
+
+    ``build_out``: also time the ROM FMUs (CoupledGustROM, GustROM) of that build output.
+    """
     cases = list(default_cases(n_stations) if cases is None else cases)
+    extra_paths: dict[str, Path] = {}
+    if build_out is not None:
+        more, extra_paths = rom_cases(Path(build_out))
+        cases += more
     with tempfile.TemporaryDirectory(prefix="gustrom_bench_fmus_") as tmp:
         root = Path(work_dir) if work_dir is not None else Path(tmp)
         t = time.perf_counter()
         paths = {"gust": build_gust_generator(root / "gust", n_stations=n_stations),
-                 "flight_dynamics": build_flight_dynamics(root / "flight_dynamics")}
+                 "flight_dynamics": build_flight_dynamics(root / "flight_dynamics"), **extra_paths}
         build_s = time.perf_counter() - t
         meta = _meta()
         results = []
@@ -270,10 +299,12 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     p.add_argument("--warmup", type=int, default=DEFAULT_WARMUP, help="untimed warm-up steps (default 100)")
     p.add_argument("--stations", type=int, default=GUST_STATIONS, help="GustGenerator stations (default 8)")
     p.add_argument("--json", help="write the full result to this file")
+    p.add_argument("--build", help="a gustrom build output folder: also time its CoupledGustROM and GustROM")
     args = p.parse_args(argv)
     if args.steps < 1 or args.warmup < 0:
         p.error("--steps must be >= 1 and --warmup >= 0")
-    result = run_benchmark(steps=args.steps, warmup=args.warmup, n_stations=args.stations)
+    result = run_benchmark(steps=args.steps, warmup=args.warmup, n_stations=args.stations,
+                           build_out=Path(args.build) if args.build else None)
     print(format_table(result))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

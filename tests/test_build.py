@@ -64,3 +64,12 @@ def test_failed_stage_leaves_no_complete_output(tmp_path):
         build(BuildOptions(aircraft=str(bad), preset="coarse"), out)
     assert not out.exists()
     assert "stage 'assemble'" in (tmp_path / "out.partial" / "BUILD_FAILED.txt").read_text()
+
+
+def test_rom_fmus_in_the_step_benchmark(built):
+    from harness.benchmark_fmus import run_benchmark
+    out, _ = built
+    res = run_benchmark(steps=5, warmup=1, cases=[], build_out=out)
+    names = [c["name"] for c in res["cases"]]
+    assert any(n.startswith("CoupledGustROM") for n in names) and any(n.startswith("GustROM") for n in names)
+    assert all(c["outputs_finite"] for c in res["cases"])
