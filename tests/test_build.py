@@ -73,3 +73,16 @@ def test_rom_fmus_in_the_step_benchmark(built):
     names = [c["name"] for c in res["cases"]]
     assert any(n.startswith("CoupledGustROM") for n in names) and any(n.startswith("GustROM") for n in names)
     assert all(c["outputs_finite"] for c in res["cases"])
+
+
+def test_each_fmu_runs_alone_through_simulate_fmu(built):
+    import fmpy
+    import numpy as np
+    out, _ = built
+    for name in ("CoupledGustROM", "GustROM", "GustGenerator", "FlightDynamics6DOF"):
+        res = fmpy.simulate_fmu(str(out / "fmus" / f"{name}.fmu"), stop_time=0.1, step_size=0.002,
+                                output_interval=0.01)
+        cols = [c for c in res.dtype.names if c != "time"]
+        assert res.size >= 10 and all(np.all(np.isfinite(res[c])) for c in cols), name
+        if name in ("CoupledGustROM", "GustROM"):             # no gust, no motion: nothing happens
+            assert all(np.max(np.abs(res[c])) == 0.0 for c in cols), name
