@@ -256,6 +256,32 @@ def zoh(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
     return np.ascontiguousarray(e[:r, :r]), np.ascontiguousarray(e[:r, r:])
 
 
-__all__ = ["MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "OUTPUTS", "ROM_OUTPUT_NAMES", "FMU_OUTPUT_NAMES",
+class ZohCache:
+    """(Phi, Gamma) of :func:`zoh` for dz/dt = A z + B v, kept per distinct step size (at most ``size``)."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, size: int = 16) -> None:
+        self.a, self.b, self.size = a, b, size
+        self.pairs: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def get(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """The pair for step h; raises OverflowError if the discretisation is not finite."""
+        pair = self.pairs.get(h)
+        if pair is None:
+            pair = zoh(self.a, self.b, h)
+            if not (np.all(np.isfinite(pair[0])) and np.all(np.isfinite(pair[1]))):
+                raise OverflowError(f"the discretisation for step {h!r} s overflows")
+            if len(self.pairs) >= self.size:
+                self.pairs.clear()
+            self.pairs[h] = pair
+        return pair
+
+
+def first_non_finite(values: np.ndarray) -> Optional[int]:
+    """Index of the first non-finite entry, or None."""
+    bad = np.flatnonzero(~np.isfinite(values))
+    return int(bad[0]) if bad.size else None
+
+
+__all__ = ["ZohCache", "first_non_finite", "MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "OUTPUTS", "ROM_OUTPUT_NAMES", "FMU_OUTPUT_NAMES",
            "GAF_UNIT", "INPUT_BASES", "RomResourceError", "input_names", "sha256_file", "load_npz", "check_rom",
            "canonical_npz", "direct_dependencies", "expm", "zoh"]

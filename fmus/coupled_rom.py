@@ -84,7 +84,7 @@ class CoupledGustROM(Fmi2Slave):
         self.z = np.zeros(0)
         self.y = np.zeros(n_y)
         self.dirty = True
-        self.cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self.zoh_cache = None
         self.rom = None
         self.resource_error = ""
 
@@ -148,22 +148,19 @@ class CoupledGustROM(Fmi2Slave):
         return float(self.y[k])
 
     def _check_input_values(self) -> None:
-        if not np.all(np.isfinite(self.u)):
-            k = int(np.flatnonzero(~np.isfinite(self.u))[0])
+        k = rr.first_non_finite(self.u)
+        if k is not None:
             raise rt.ParameterError(f"input '{self.input_names[k]}' must be finite, got {self.u[k]!r}")
 
     def discretisation(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """(Phi, Gamma) of the zero-order hold for step h (cached per distinct h)."""
-        pair = self.cache.get(h)
-        if pair is None:
+        if self.zoh_cache is None:
             rom = self.rom
-            pair = rr.zoh(rom["A"], np.hstack([rom["B"], rom["B_rate"]]), h)
-            if not (np.all(np.isfinite(pair[0])) and np.all(np.isfinite(pair[1]))):
-                raise rt.ParameterError(f"the discretisation for step {h!r} s overflows")
-            if len(self.cache) >= MAX_CACHED_STEPS:
-                self.cache.clear()
-            self.cache[h] = pair
-        return pair
+            self.zoh_cache = rr.ZohCache(rom["A"], np.hstack([rom["B"], rom["B_rate"]]), MAX_CACHED_STEPS)
+        try:
+            return self.zoh_cache.get(h)
+        except OverflowError as exc:
+            raise rt.ParameterError(str(exc)) from exc
 
     # -- GustromSlave interface ---------------------------------------------------------------
     def check_parameters(self) -> None:
