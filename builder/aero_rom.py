@@ -1,15 +1,28 @@
 """Aerodynamic ROM for the split system (GustROM ⇄ FlightDynamics6DOF, DESIGN §5).
 
-The fluid equations of the FOM (:mod:`builder.aerodynamics`) projected on the fluid parts of
-the combined basis: V_f = orthonormal basis of (fluid parts of the EMD right eigenvectors, POD
-modes), Galerkin (W_f = V_f). (The fluid parts of the left eigenvectors are no test basis for
-the fluid equations alone: that Petrov–Galerkin model was measured unstable.)
+The fluid equations of the FOM (:mod:`builder.aerodynamics`) projected, Galerkin (W_f = V_f),
+on V_f = an orthonormal basis of
 
-    ż = A z + B_a a + B g,      f = C z + D_a a + D g + D′ ġ,
+* the fluid parts of the combined basis: the EMD right eigenvectors and the gust POD modes;
+* the POD modes of the fluid's response to harmonic *motion*: the snapshots
+  (iω I − A_ff)⁻¹ B_a e_j for the six motion inputs at :data:`MOTION_SNAPSHOTS` frequencies
+  k ∈ [0, 2] (the gust POD spacing), kept above :data:`MOTION_POD_TOLERANCE` of the largest
+  singular value. Here the motion is an *input* of the ROM, not the coupled response the
+  combined basis holds: without these modes the ROM driven by the FOM's own motion after an
+  initial pitch disturbance misses the FOM's M_y by 4.5 % NRMSE (coarse aircraft); with them
+  by 0.018 % (ROM order 82 → 185; 120 fluid LFD solves).
+
+(The fluid parts of the left eigenvectors are no test basis for the fluid equations alone:
+that Petrov–Galerkin model was measured unstable.)
+
+    ż = A z + B_a a + B g,      y = P (C_f z + D_a a + D_g g + D_ġ ġ) = C z + D_a a + D g + D′ ġ,
 
 with a = (ΔV, ω) the motion inputs (relative-wind perturbation at the CG and body rates, body
-axes — the 6-DOF block's ``motion.dV`` and ``motion.omega``), g the gust at the stations, and
-f the body-axis aerodynamic force and moment perturbations about the CG.
+axes — the 6-DOF block's ``motion.dV`` and ``motion.omega``), g the gust at the stations, f
+the body-axis aerodynamic force and moment perturbations about the CG, and y = P f the outputs
+:data:`OUTPUT_NAMES`: f itself, ΔC_L and ΔC_m (:meth:`FullOrderModel.coefficient_rows`) and the
+generalised forces Tᵀ R₆ f of the mass-normalised rigid-body modes (without the turning of
+the trim loads, which depends on the attitude and belongs to the 6-DOF block).
 
 Split convention (what each block counts, so nothing is counted twice or missed):
 - this ROM: every aerodynamic load perturbation *except* the apparent-mass term D_ȧ ȧ;
@@ -26,15 +39,20 @@ import scipy.linalg as la
 
 from .fom import FullOrderModel
 from .identification import Identification
-from .pod import PODBasis
+from .pod import PODBasis, snapshot_frequencies
 from .rom import emd_real_basis
+from .state_space import simulate_states
 
 APPARENT_MASS_SIGN = np.diag([-1.0, -1.0, -1.0, 1.0, 1.0, 1.0])
+MOTION_SNAPSHOTS = 20            #: frequencies of the motion-response snapshots
+MOTION_POD_TOLERANCE = 1e-3      #: relative singular-value cut of the motion POD
+#: Outputs of the aerodynamic ROM, in order (names of :func:`builder.time_domain.trace_layout`).
+OUTPUT_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "CL", "Cm", *(f"gaf{i}" for i in range(1, 7)))
 
 
 @dataclass(frozen=True)
 class AeroReducedModel:
-    """ż = A z + B_a a + B g, f = C z + D_a a + D g + D′ ġ (loads without the apparent mass)."""
+    """ż = A z + B_a a + B g, y = C z + D_a a + D g + D′ ġ (outputs :data:`OUTPUT_NAMES`, no apparent mass)."""
 
     A: np.ndarray
     B_motion: np.ndarray
@@ -50,25 +68,18 @@ class AeroReducedModel:
     def order(self) -> int:
         return self.A.shape[0]
 
-    def simulate(self, a: np.ndarray, g: np.ndarray, g_dot: np.ndarray, dt: float) -> np.ndarray:
-        """Loads (n_t, 6) for inputs sampled every dt, exact for inputs linear between samples."""
-        r = self.order
-        b = np.hstack([self.B_motion, self.B, np.zeros_like(self.B)])
-        m = b.shape[1]
-        big = np.zeros((r + 2 * m, r + 2 * m))
-        big[:r, :r] = self.A * dt
-        big[:r, r:r + m] = b * dt
-        big[r:r + m, r + m:] = np.eye(m)
-        e = la.expm(big)
-        phi, gam0, gam1 = e[:r, :r], e[:r, r:r + m], e[:r, r + m:]
-        v = np.hstack([a, g, g_dot])
-        z = np.zeros(r)
-        zs = np.empty((v.shape[0], r))
-        zs[0] = z
-        for n in range(v.shape[0] - 1):
-            z = phi @ z + gam0 @ v[n] + gam1 @ (v[n + 1] - v[n])
-            zs[n + 1] = z
+    def simulate(self, a: np.ndarray, g: np.ndarray, g_dot: np.ndarray, dt: float,
+                 hold: str = "linear") -> np.ndarray:
+        """Outputs (n_t, n_y) for inputs sampled every dt (``hold`` as :func:`builder.state_space.simulate_states`)."""
+        zs = simulate_states(self.A, np.hstack([self.B_motion, self.B]), np.hstack([a, g]), dt, hold=hold)
         return zs @ self.C.T + a @ self.D_motion.T + g @ self.D.T + g_dot @ self.D_rate.T
+
+
+    def save_npz(self, path, direction: str = "vertical") -> None:
+        """Write the GustROM FMU resource layout (``fmus/_aero_rom_resource``) with ``np.savez``."""
+        np.savez(path, A=self.A, B_motion=self.B_motion, B=self.B, C=self.C, D_motion=self.D_motion, D=self.D,
+                 D_rate=self.D_rate, added_mass=self.added_mass, station_x=self.station_x,
+                 direction=np.array(direction), output_names=np.array(OUTPUT_NAMES))
 
 
 def build_aero_rom(fom: FullOrderModel, idn: Identification, pod_basis: PODBasis, N: np.ndarray,
@@ -76,12 +87,31 @@ def build_aero_rom(fom: FullOrderModel, idn: Identification, pod_basis: PODBasis
     """Project the fluid model on the fluid parts of the combined basis (module docstring)."""
     v_emd, _, _ = emd_real_basis(idn, fom.n_fluid)
     nf = fom.n_fluid
-    V, _ = la.qr(np.hstack([v_emd[:nf], pod_basis.modes]), mode="economic")
+    V, _ = la.qr(np.hstack([v_emd[:nf], pod_basis.modes, motion_modes(fom)]), mode="economic")
     aero = fom.aero
     A = V.T @ aero.apply_ff(V)
     B_motion = V.T @ aero.B_a
     B = V.T @ aero.gust_input(direction, N)
     g = aero.gusts[direction]
-    C = aero.C_w @ V
-    return AeroReducedModel(A, B_motion, B, C, aero.D_a, g.load @ N, g.load_rate @ N,
-                            -aero.D_adot @ APPARENT_MASS_SIGN, station_x)
+    P = output_map(fom)
+    return AeroReducedModel(A, B_motion, B, P @ (aero.C_w @ V), P @ aero.D_a, P @ (g.load @ N),
+                            P @ (g.load_rate @ N), -aero.D_adot @ APPARENT_MASS_SIGN, station_x)
+
+
+def motion_modes(fom: FullOrderModel, n_snapshots: int = MOTION_SNAPSHOTS,
+                 tolerance: float = MOTION_POD_TOLERANCE) -> np.ndarray:
+    """POD modes (n_f, m) of the fluid response to harmonic motion inputs (module docstring)."""
+    k = snapshot_frequencies(n_snapshots)
+    omegas = 2.0 * fom.speed * k / fom.aircraft.reference.c_ref
+    cols = []
+    for w in omegas:
+        solver = fom.shifted_fluid(1j * w)
+        cols += [solver.solve(fom.aero.B_a[:, j]) for j in range(fom.aero.B_a.shape[1])]
+    snaps = np.column_stack(cols)
+    u, s, _ = la.svd(np.hstack([snaps.real, snaps.imag]), full_matrices=False)
+    return u[:, s > s[0] * tolerance]
+
+
+def output_map(fom: FullOrderModel) -> np.ndarray:
+    """(14, 6) map P of the body loads f to the outputs :data:`OUTPUT_NAMES` (module docstring)."""
+    return np.vstack([np.eye(6), fom.coefficient_rows(), fom.rigid.T.T @ fom.R6])

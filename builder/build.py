@@ -27,7 +27,7 @@ from tqdm import tqdm
 from .aero_rom import build_aero_rom
 from .aircraft import to_toml
 from .cases import GUST_H, LINEAR_AMPLITUDE, CaseResult, compare, fixed_aircraft_case, fom_gust, gust_case, \
-    initial_pitch_case, rom_trace, station_gust
+    initial_pitch_case, rom_trace, station_front_time, station_gust
 from .fom import FullOrderModel, assemble
 from .gust_stations import gust_stations
 from .identification import Identification, identify, summary as identification_summary
@@ -63,8 +63,14 @@ def _complex_list(values) -> list[dict]:
     return [{"re": float(np.real(v)), "im": float(np.imag(v))} for v in values]
 
 
-def _save_rom(rom: ReducedModel, path: Path) -> None:
-    np.savez(path, A=rom.A, B=rom.B, B_rate=rom.B_rate, C=rom.C, D=rom.D, D_rate=rom.D_rate,
+def _save_rom(rom: ReducedModel, fom: FullOrderModel, path: Path) -> None:
+    """ROM npz (the CoupledGustROM resource layout, ``fmus/_rom_resource``).
+
+    Z0 (r, 6): the ROM's initial states of the six unit rigid-body displacements χ (stability
+    axes, rates zero, air at rest).
+    """
+    z0 = rom.initial_state(fom.rigid_displacement_state(np.eye(6)))
+    np.savez(path, A=rom.A, B=rom.B, B_rate=rom.B_rate, C=rom.C, D=rom.D, D_rate=rom.D_rate, Z0=z0,
              station_x=rom.station_x, output_names=np.array(rom.output_names), labels=np.array(rom.labels),
              direction=np.array(rom.direction), variant=np.array(rom.variant))
 
@@ -176,7 +182,8 @@ class Builder:
         lin = simulate_fom(fom, self.o.t_gust, self.o.dt, gust=fom_gust(fom, H, amp), progress="FOM linear design gust")
         g, gd = station_gust(fom, rom, H, amp, nl.time)
         res = CaseResult("design_gust_H58", f"CS-25 design gust H = 58 m, U_ds = {amp:.2f} m/s TAS "
-                         f"({100 * amp / fom.speed:.2f} % of U)", "nonlinear", nl, H=H, amplitude=amp)
+                         f"({100 * amp / fom.speed:.2f} % of U)", "nonlinear", nl, H=H, amplitude=amp,
+                         gust_front_s=station_front_time(fom, rom.station_x))
         res.roms["combined"] = rom_trace(rom, nl.time, g, gd)
         res.extra["linear"] = lin
         res.rows = [dict(r, gated=False) for r in compare(res.name, nl, res.roms["combined"], "combined")]
@@ -217,7 +224,7 @@ class Builder:
         out = self.tmp / "fmus"
         out.mkdir()
         npz = self.tmp / "rom" / "rom_combined.npz"
-        _save_rom(roms["combined"], npz)
+        _save_rom(roms["combined"], fom, npz)
         build_coupled_rom(out, npz)
         st = roms["combined"].station_x
         gust_values = {"airspeed": fom.speed, "altitude": fom.aircraft.flight.altitude, "direction": 1}
@@ -234,21 +241,20 @@ class Builder:
         x = fom.gust_points_stability()[:, 0]
         from .gust_stations import interpolation_matrix
         ar = build_aero_rom(fom, idn, pod_basis, interpolation_matrix(x, st), st)
-        np.savez(self.tmp / "rom" / "rom_aero.npz", A=ar.A, B_motion=ar.B_motion, B=ar.B, C=ar.C,
-                 D_motion=ar.D_motion, D=ar.D, D_rate=ar.D_rate, added_mass=ar.added_mass,
-                 station_x=st, direction=np.array("vertical"))
+        ar.save_npz(self.tmp / "rom" / "rom_aero.npz")
 
     def write(self, fom: FullOrderModel, idn: Identification, pod_basis: PODBasis, roms) -> None:
         tmp = self.tmp
         (tmp / "aircraft.toml").write_text(to_toml(fom.aircraft))
         for name, rom in roms.items():
-            _save_rom(rom, tmp / "rom" / f"rom_{name}.npz")
+            _save_rom(rom, fom, tmp / "rom" / f"rom_{name}.npz")
         (tmp / "rom" / "modes.json").write_text(json.dumps(identification_summary(idn), indent=2, default=float))
         case_entries, rows = [], []
         for c in self.cases:
             c.reference.write_csv(tmp / "reference" / f"{c.name}.csv")
             entry = {"name": c.name, "title": c.title, "kind": c.kind, "reference": f"reference/{c.name}.csv",
-                     "roms": {}, "extra": {}, "H_m": c.H, "amplitude_m_s": c.amplitude}
+                     "roms": {}, "extra": {}, "H_m": c.H, "amplitude_m_s": c.amplitude,
+                     "gust_front_s": c.gust_front_s, "initial": c.initial}
             for v, tr in c.roms.items():
                 tr.write_csv(tmp / "rom" / "traces" / f"{c.name}_{v}.csv")
                 entry["roms"][v] = f"rom/traces/{c.name}_{v}.csv"

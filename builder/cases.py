@@ -7,7 +7,9 @@ pitch disturbance — and compares load outputs by
     peak_rel_error = |max|y_ROM| − max|y_FOM|| / max|y_FOM|,
     nrmse          = RMS(y_ROM − y_FOM) / max|y_FOM|,
 
-both against the tolerance of the case (1 % in the issue). The initial-disturbance case is
+both against the tolerance of the case (1 % in the issue), and the peak-time shift
+t(max|y_ROM|) − t(max|y_FOM|) (sub-sample: parabola through the three samples around each
+peak; reported, not gated). The initial-disturbance case is
 compared after the first second (the paper's Fig. 6: the ROM cannot rebuild the FOM's
 initial fluid state from 12 modes).
 """
@@ -42,22 +44,44 @@ class CaseResult:
     rows: list[dict] = field(default_factory=list)
     H: float | None = None
     amplitude: float | None = None
+    gust_front_s: float | None = None      # time the gust front reaches the most forward gust station
+    initial: dict[str, float] = field(default_factory=dict)   # initial displacement χ₀ by name (m, rad)
+
+
+def error_metrics(time: np.ndarray, ref: np.ndarray, val: np.ndarray) -> dict[str, float]:
+    """peak_rel_error, nrmse and peak_time_shift_s of ``val`` against ``ref`` (module docstring)."""
+    peak = float(np.max(np.abs(ref)))
+    if peak == 0.0:
+        raise ValueError("the reference is identically zero; nothing to compare")
+    return {"peak_rel_error": abs(float(np.max(np.abs(val))) - peak) / peak,
+            "nrmse": float(np.sqrt(np.mean((val - ref) ** 2)) / peak),
+            "peak_time_shift_s": peak_time(time, val) - peak_time(time, ref)}
+
+
+def peak_time(time: np.ndarray, y: np.ndarray) -> float:
+    """Time of max |y|, refined by the parabola through the neighbouring samples (uniform grid)."""
+    a = np.abs(y)
+    k = int(np.argmax(a))
+    if 0 < k < a.size - 1:
+        den = a[k - 1] - 2.0 * a[k] + a[k + 1]
+        if den < 0.0:
+            return float(time[k] + 0.5 * (a[k - 1] - a[k + 1]) / den * (time[k + 1] - time[k]))
+    return float(time[k])
 
 
 def compare(case: str, fom_trace: Trace, rom_trace: Trace, rom: str, quantities=COMPARED,
             t_from: float = 0.0, tolerance: float = TOLERANCE) -> list[dict]:
-    """Peak and normalised RMS errors of ROM against FOM (module docstring)."""
+    """Peak and normalised RMS errors and the peak-time shift of ROM against FOM (module docstring)."""
     rows = []
     mask = fom_trace.time >= t_from - 1e-12
     for q in quantities:
         ref, val = fom_trace.columns[q][mask], rom_trace.columns[q][mask]
-        peak = float(np.max(np.abs(ref)))
-        if peak == 0.0:
-            raise ValueError(f"case {case}: FOM {q} is identically zero; nothing to compare")
-        peak_err = abs(float(np.max(np.abs(val))) - peak) / peak
-        nrmse = float(np.sqrt(np.mean((val - ref) ** 2)) / peak)
-        rows.append({"case": case, "quantity": q, "rom": rom, "peak_rel_error": peak_err, "nrmse": nrmse,
-                     "tolerance": tolerance, "passed": bool(peak_err <= tolerance and nrmse <= tolerance),
+        try:
+            m = error_metrics(fom_trace.time[mask], ref, val)
+        except ValueError:
+            raise ValueError(f"case {case}: FOM {q} is identically zero; nothing to compare") from None
+        rows.append({"case": case, "quantity": q, "rom": rom, **m, "tolerance": tolerance,
+                     "passed": bool(m["peak_rel_error"] <= tolerance and m["nrmse"] <= tolerance),
                      "from_s": t_from})
     return rows
 
@@ -74,11 +98,15 @@ def rom_trace(rom: ReducedModel, time: np.ndarray, g: np.ndarray, g_dot: np.ndar
 def station_gust(fom: FullOrderModel, rom: ReducedModel, H: float, amplitude: float,
                  time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The FOM's travelling gust sampled at the ROM's stations (same front timing)."""
-    x_col = fom.gust_points_stability()[:, 0]
     gust = TravellingGust(one_minus_cosine(H, amplitude), rom.station_x, fom.speed,
-                          t_start=(x_col.max() - rom.station_x.max()) / fom.speed)
+                          t_start=station_front_time(fom, rom.station_x))
     vals = [gust(t) for t in time]
     return np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
+
+
+def station_front_time(fom: FullOrderModel, station_x: np.ndarray) -> float:
+    """Time the gust front of :func:`fom_gust` (at the nose at t = 0) reaches the most forward station."""
+    return float((fom.gust_points_stability()[:, 0].max() - np.max(station_x)) / fom.speed)
 
 
 def fom_gust(fom: FullOrderModel, H: float, amplitude: float) -> TravellingGust:
@@ -93,7 +121,8 @@ def gust_case(fom: FullOrderModel, roms: dict[str, ReducedModel], H: float, t_en
     ref = simulate_fom(fom, t_end, dt, gust=fom_gust(fom, H, amp), progress=f"FOM gust H={H:g} m")
     name = f"gust_H{H:g}"
     res = CaseResult(name, f"'1-cos' gust, H = {H:g} m (L = {2 * H:g} m), {100 * amplitude_fraction:g} % of U", "gust",
-                     ref, H=H, amplitude=amp)
+                     ref, H=H, amplitude=amp,
+                     gust_front_s=station_front_time(fom, next(iter(roms.values())).station_x))
     for variant, rom in roms.items():
         g, gd = station_gust(fom, rom, H, amp, ref.time)
         res.roms[variant] = rom_trace(rom, ref.time, g, gd)
@@ -106,10 +135,10 @@ def initial_pitch_case(fom: FullOrderModel, roms: dict[str, ReducedModel], theta
     """Free aircraft released from a pitch disturbance (fluid at rest), compared after ``t_from``."""
     chi = np.zeros(6)
     chi[4] = np.radians(theta_deg)
-    w0 = np.zeros(fom.n)
-    w0[fom.n_fluid:fom.n_fluid + 6] = np.linalg.solve(fom.rigid.T, chi)
+    w0 = fom.rigid_displacement_state(chi)
     ref = simulate_fom(fom, t_end, dt, w0=w0, progress="FOM pitch disturbance")
-    res = CaseResult("initial_pitch", f"initial pitch disturbance {theta_deg:g} deg", "initial", ref)
+    res = CaseResult("initial_pitch", f"initial pitch disturbance {theta_deg:g} deg", "initial", ref,
+                     initial={"theta": float(chi[4])})
     zero = np.zeros((ref.time.size, next(iter(roms.values())).B.shape[1]))
     for variant, rom in roms.items():
         res.roms[variant] = rom_trace(rom, ref.time, zero, zero, rom.initial_state(w0))

@@ -665,7 +665,7 @@ __all__ = ["build_fmu", "build_gust_generator", "build_flight_dynamics", "FmuExp
 def build_coupled_rom(out_dir: Path, rom_npz: Path, **kwargs: Any) -> Path:
     """Build ``CoupledGustROM.fmu`` (``fmus/coupled_rom.py``) from a ROM npz of ``builder.build``.
 
-    The npz (keys of ``builder.build._save_rom``: A, B, B_rate, C, D, D_rate, station_x,
+    The npz (keys of ``builder.build._save_rom``: A, B, B_rate, C, D, D_rate, Z0, station_x,
     output_names, labels, direction, variant) is read with ``allow_pickle=False`` and checked
     (``fmus/_rom_resource.check_rom``); a bad file raises :class:`FmuExportError`. The FMU gets
 
@@ -687,22 +687,34 @@ def build_coupled_rom(out_dir: Path, rom_npz: Path, **kwargs: Any) -> Path:
         rom = rr.check_rom(rr.load_npz(str(rom_npz)))
     except rr.RomResourceError as exc:
         raise FmuExportError(f"{rom_npz}: {exc}") from None
-    resource = rr.canonical_npz(rom)
-    n_g = int(rom["station_x"].size)
+    kwargs.setdefault("module_prefix", "gustrom_coupledrom")
+    return _build_rom_fmu(FMUS_DIR / "coupled_rom.py", out_dir, rom, rr.RESOURCE_NAME, rr.canonical_npz(rom),
+                          rr.direct_dependencies(rom), {"variant": rom["variant"]}, **kwargs)
+
+
+def _build_rom_fmu(script: Path, out_dir: Path, rom: Mapping[str, Any], resource_name: str, resource: bytes,
+                   dependencies: Mapping[str, Sequence[str]], extra_options: Mapping[str, Any],
+                   **kwargs: Any) -> Path:
+    """Build a ROM FMU (``fmus/_linear_rom_slave``) around a checked ROM and its canonical resource bytes.
+
+    Options: n_g, station positions, direction, order, resource name and SHA-256 (checked at
+    instantiation), plus ``extra_options``; the GAF unit ``N/kg^0.5`` is declared without
+    ``BaseUnit`` (no integer SI exponents; allowed by FMI 2.0).
+    """
+    from fmus import _rom_resource as rr
+
     options = {
-        "n_stations": n_g,
+        "n_stations": int(rom["station_x"].size),
         "station_x": [float(x) for x in rom["station_x"]],
         "direction": rom["direction"],
-        "variant": rom["variant"],
+        **extra_options,
         "rom_order": int(rom["A"].shape[0]),
-        "rom_resource": rr.RESOURCE_NAME,
+        "rom_resource": resource_name,
         "rom_sha256": hashlib.sha256(resource).hexdigest(),
     }
-    kwargs.setdefault("module_prefix", "gustrom_coupledrom")
     unit_definitions = {rr.GAF_UNIT: {}, **dict(kwargs.pop("unit_definitions", {}))}
-    path = build_fmu(FMUS_DIR / "coupled_rom.py", out_dir, resources={rr.RESOURCE_NAME: resource},
-                     options=options, dependencies=rr.direct_dependencies(rom),
-                     unit_definitions=unit_definitions, **kwargs)
+    path = build_fmu(script, out_dir, resources={resource_name: resource}, options=options,
+                     dependencies=dependencies, unit_definitions=unit_definitions, **kwargs)
     _drop_base_unit(path, rr.GAF_UNIT)
     return path
 
@@ -733,13 +745,13 @@ def build_gust_rom(out_dir: Path, npz: Path, **kwargs: Any) -> Path:
     """Build ``GustROM.fmu`` (``fmus/gust_rom.py``) from an aerodynamic-ROM npz.
 
     The npz (fields of :class:`builder.aero_rom.AeroReducedModel` written with ``np.savez``:
-    A, B_motion, B, C, D_motion, D, D_rate, added_mass, station_x, direction) is read with
+    A, B_motion, B, C, D_motion, D, D_rate, added_mass, station_x, direction, output_names) is read with
     ``allow_pickle=False`` and checked (``fmus/_aero_rom_resource.check_aero_rom``); a bad file
     raises :class:`FmuExportError`. The FMU gets
 
     * n_g as a structural build option (inputs ``motion.dV[1..3]``, ``motion.omega[1..3]``,
       ``gust.w[1..n_g]``, ``gust.w_dot[1..n_g]`` (``gust.v``/``gust.v_dot`` for a lateral ROM);
-      outputs ``aero.F[1..3]``, ``aero.M[1..3]``; calculated parameters ``station.x[1..n_g]``
+      outputs ``aero.F[1..3]``, ``aero.M[1..3]``, ``CL``, ``Cm``, ``gaf[1..6]``; calculated parameters ``station.x[1..n_g]``
       and ``added_mass[i,j]``);
     * the matrices as a canonical, byte-reproducible ``resources/gust_rom.npz`` whose SHA-256
       is written into the build options and checked at instantiation;
@@ -748,24 +760,15 @@ def build_gust_rom(out_dir: Path, npz: Path, **kwargs: Any) -> Path:
     ``kwargs`` go to :func:`build_fmu` (default ``module_prefix`` ``gustrom_gustrom``).
     """
     from fmus import _aero_rom_resource as ar
+    from fmus import _rom_resource as rr
 
     try:
         rom = ar.check_aero_rom(ar.load_npz(str(npz)))
-    except ar.AeroRomResourceError as exc:
+    except rr.RomResourceError as exc:
         raise FmuExportError(f"{npz}: {exc}") from None
-    resource = ar.canonical_npz(rom)
-    n_g = int(rom["station_x"].size)
-    options = {
-        "n_stations": n_g,
-        "station_x": [float(x) for x in rom["station_x"]],
-        "direction": rom["direction"],
-        "rom_order": int(rom["A"].shape[0]),
-        "rom_resource": ar.RESOURCE_NAME,
-        "rom_sha256": hashlib.sha256(resource).hexdigest(),
-    }
     kwargs.setdefault("module_prefix", "gustrom_gustrom")
-    return build_fmu(FMUS_DIR / "gust_rom.py", out_dir, resources={ar.RESOURCE_NAME: resource},
-                     options=options, dependencies=ar.direct_dependencies(rom), **kwargs)
+    return _build_rom_fmu(FMUS_DIR / "gust_rom.py", out_dir, rom, ar.RESOURCE_NAME, ar.canonical_npz(rom),
+                          ar.direct_dependencies(rom), {}, **kwargs)
 
 
 __all__ += ["build_gust_rom"]

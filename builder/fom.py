@@ -137,6 +137,17 @@ class FullOrderModel:
         zeros = np.zeros((6,) + np.shape(u)[1:], dtype=np.result_type(u, u_dot))
         return np.concatenate([self.aero.gust_input(direction, u), zeros, rows], axis=0)
 
+    def rigid_displacement_state(self, chi: np.ndarray) -> np.ndarray:
+        """FOM state(s) (n,) or (n, k) of rigid-body displacements χ (6,) or (6, k) in stability axes.
+
+        Positions and angles χ = (x, y, z, φ, θ, ψ) from trim with zero rates and the air at
+        rest (fluid states zero): η = T⁻¹ χ in the mixed mass-normalised modes.
+        """
+        chi = np.asarray(chi, float)
+        w0 = np.zeros((self.n,) + chi.shape[1:])
+        w0[self.n_fluid:self.n_fluid + 6] = np.linalg.solve(self.rigid.T, chi)
+        return w0
+
     # ----- outputs -----------------------------------------------------------------------
     def motion_inputs(self, w_r: np.ndarray, w_r_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Aerodynamic motion inputs a and ȧ from (η, η̇) and their rates."""
@@ -160,19 +171,31 @@ class FullOrderModel:
         chi, chi_dot = T @ wr[:6], T @ wr[6:]
         f_s = self.R6 @ f_b
         f_s[:3] = f_s[:3] + self.K_rot[:3] @ chi
-        q_s = 0.5 * self.rho * self.speed**2 * self.aircraft.reference.S_ref
-        ref = self.aircraft.reference
-        arm = np.asarray(self.moment_point_body())
-        m_ref = f_b[3:] - np.cross(arm, f_b[:3], axis=0)
         weight = self.rigid.mass * G0
+        cl, cm = self.coefficient_rows() @ f_b
         return {
             "chi": chi, "chi_dot": chi_dot,
             "force_body": f_b[:3], "moment_body": f_b[3:],
-            "CL": -(self.R_bs.T @ f_b[:3])[2] / q_s,
-            "Cm": m_ref[1] / (q_s * ref.c_ref),
+            "CL": cl, "Cm": cm,
             "load_factor": -f_b[2] / weight,
             "gaf": T.T @ f_s,
         }
+
+    def coefficient_rows(self) -> np.ndarray:
+        """(2, 6) map of body loads f_b (about the CG) to (ΔC_L, ΔC_m).
+
+        ΔC_L = −(R_bsᵀ F)_z / (q S) (lift along −z of the stability axes) and
+        ΔC_m = (M − r × F)_y / (q S c) about the moment reference point r (body axes, from the CG).
+        """
+        ref = self.aircraft.reference
+        q_s = 0.5 * self.rho * self.speed**2 * ref.S_ref
+        arm = np.asarray(self.moment_point_body())
+        rows = np.zeros((2, 6))
+        rows[0, :3] = -self.R_bs[:, 2] / q_s
+        rows[1, :3] = [-arm[2], 0.0, arm[0]]
+        rows[1, 4] = 1.0
+        rows[1] /= q_s * ref.c_ref
+        return rows
 
     def moment_point_body(self) -> np.ndarray:
         """Moment reference point (C_m) in body axes about the CG."""

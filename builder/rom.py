@@ -29,6 +29,7 @@ import scipy.linalg as la
 from .fom import FullOrderModel
 from .identification import Identification
 from .pod import PODBasis
+from .state_space import simulate_states
 
 VARIANTS = ("combined", "emd", "pod")
 
@@ -89,26 +90,14 @@ class ReducedModel:
         """Eigenvalues of the reduced matrix (the paper's Fig. 9)."""
         return la.eigvals(self.A)
 
-    def discretise(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(Φ, Γ₀, Γ₁) of the exact first-order-hold discretisation for step ``dt``."""
-        r, m = self.order, 2 * self.B.shape[1]
-        big = np.zeros((r + 2 * m, r + 2 * m))
-        big[:r, :r] = self.A * dt
-        big[:r, r:r + m] = np.hstack([self.B, self.B_rate]) * dt
-        big[r:r + m, r + m:] = np.eye(m)
-        e = la.expm(big)
-        return e[:r, :r], e[:r, r:r + m], e[:r, r + m:]
+    def simulate(self, g: np.ndarray, g_dot: np.ndarray, dt: float, z0: np.ndarray | None = None,
+                 hold: str = "linear") -> np.ndarray:
+        """Outputs (n_t, n_y) for station inputs sampled every ``dt`` (rows: time).
 
-    def simulate(self, g: np.ndarray, g_dot: np.ndarray, dt: float, z0: np.ndarray | None = None) -> np.ndarray:
-        """Outputs (n_t, n_y) for station inputs sampled every ``dt`` (rows: time)."""
-        phi, gam0, gam1 = self.discretise(dt)
-        v = np.hstack([g, g_dot])
-        z = np.zeros(self.order) if z0 is None else np.asarray(z0, float)
-        zs = np.empty((v.shape[0], self.order))
-        zs[0] = z
-        for n in range(v.shape[0] - 1):
-            z = phi @ z + gam0 @ v[n] + gam1 @ (v[n + 1] - v[n])
-            zs[n + 1] = z
+        ``hold``: "linear" (exact for inputs linear between samples) or "zero" (inputs held over
+        each step, as the CoupledGustROM FMU does); :mod:`builder.state_space`.
+        """
+        zs = simulate_states(self.A, np.hstack([self.B, self.B_rate]), np.hstack([g, g_dot]), dt, z0, hold)
         return zs @ self.C.T + g @ self.D.T + g_dot @ self.D_rate.T
 
     def frequency_response(self, s: complex, g_hat: np.ndarray) -> np.ndarray:
@@ -117,14 +106,14 @@ class ReducedModel:
         return self.C @ z + (self.D + s * self.D_rate) @ g_hat
 
     def initial_state(self, w0: np.ndarray) -> np.ndarray:
-        """ROM state for a full-order initial state w₀: the oblique (Petrov–Galerkin) projection.
+        """ROM state(s) for full-order initial state(s) w₀ (n,) or (n, k): the oblique projection.
 
         z₀ = (WᵀV)⁻¹Wᵀw₀ on the eigenmode block (modal coordinates of the bi-orthonormal
         EMD basis); the POD coordinates start at zero, since the POD modes describe the
         air's response to the gust and w₀ is a disturbance of the aircraft in still air.
         """
         emd = np.array([not label.startswith("POD") for label in self.labels])
-        z = np.zeros(self.order)
+        z = np.zeros((self.order,) + np.shape(w0)[1:])
         if emd.any():
             v, w = self.V[:, emd], self.W[:, emd]
             z[emd] = np.linalg.solve(w.T @ v, w.T @ w0)

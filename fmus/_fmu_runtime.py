@@ -195,10 +195,13 @@ class GustromSlave(Fmi2Slave):
         self.values[name] = cast(value)
 
     def add_real(self, name: str, start: float, *, causality: Fmi2Causality, unit: str,
-                 description: str, depends_on: Optional[Sequence[str]] = None) -> None:
+                 description: str, depends_on: Optional[Sequence[str]] = None,
+                 getter: Optional[Callable[[], float]] = None) -> None:
         """Register a Real variable stored in ``self.values[name]``.
 
-        Parameters are ``fixed``; inputs and outputs ``continuous``.
+        Parameters are ``fixed``; inputs and outputs ``continuous``. ``getter`` (outputs)
+        replaces the plain read of ``self.values[name]``, e.g. to refresh a value that has
+        direct feedthrough from an input.
         """
         self.values[name] = float(start)
         variability = (Fmi2Variability.fixed if causality == Fmi2Causality.parameter
@@ -211,7 +214,7 @@ class GustromSlave(Fmi2Slave):
         self.register_variable(RealVar(name, unit=unit, depends_on=depends_on,
                                        causality=causality, variability=variability,
                                        description=description,
-                                       getter=lambda n=name: self.values[n], setter=setter))
+                                       getter=getter or (lambda n=name: self.values[n]), setter=setter))
 
     def add_integer(self, name: str, start: int, *, description: str) -> None:
         """Register a fixed Integer parameter stored in ``self.values[name]``."""

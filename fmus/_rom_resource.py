@@ -1,6 +1,8 @@
-"""The linear ROM resource of the CoupledGustROM FMU: layout, checks, matrix exponential, ZOH.
+"""Linear ROM resources of the ROM FMUs: reading and checks, the CoupledGustROM layout, ZOH stepping.
 
-Packed inside the FMU under a unique module name (``<slave module>__rom_resource``) by
+The generic part (:func:`read_npz`, :func:`check_shapes`, :func:`check_registration`,
+:func:`write_canonical_npz`, :func:`feedthrough_dependencies`, :func:`expm`, :func:`zoh`) serves
+both ROM FMUs; the GustROM layout is in ``_aero_rom_resource``. Packed inside the FMU under a unique module name (``<slave module>__rom_resource``) by
 :func:`builder.fmu_export.build_fmu` and imported by :mod:`builder.fmu_export` at build time,
 so it imports only the standard library and numpy (no scipy, no ``builder``).
 
@@ -10,8 +12,9 @@ The model (paper Eq. 13 in real coordinates, :class:`builder.rom.ReducedModel`):
 
 with g the gust velocity at the n_g gust stations (flight-dynamics axes, z down: an up-gust is
 negative) and g_dot its rate. The resource is an ``.npz`` with the arrays of
-:data:`MATRIX_KEYS` (float64) and the strings of :data:`STRING_KEYS`; it is always read with
-``np.load(..., allow_pickle=False)`` and checked by :func:`check_rom` (shapes, finiteness,
+:data:`MATRIX_KEYS` (float64; ``Z0`` maps the initial-disturbance parameters to the initial
+state) and the strings of :data:`STRING_KEYS`; it is always read with ``np.load(...,
+allow_pickle=False)`` and checked by :func:`check_rom` (shapes, finiteness,
 output order, station count).
 
 Discretisation: :func:`zoh` returns Phi = e^{A h} and Gamma = int_0^h e^{A s} ds [B, B'] from
@@ -30,7 +33,7 @@ from typing import Any, Mapping, Optional, Sequence
 import numpy as np
 
 #: Float arrays of the resource (and of ``builder.build._save_rom``).
-MATRIX_KEYS = ("A", "B", "B_rate", "C", "D", "D_rate", "station_x")
+MATRIX_KEYS = ("A", "B", "B_rate", "C", "D", "D_rate", "Z0", "station_x")
 #: String arrays of the resource.
 STRING_KEYS = ("output_names", "labels", "direction", "variant")
 #: Resource file name inside ``resources/``.
@@ -70,6 +73,19 @@ OUTPUTS: tuple[tuple[str, str, str, str], ...] = (
 ROM_OUTPUT_NAMES = tuple(o[0] for o in OUTPUTS)
 FMU_OUTPUT_NAMES = tuple(o[1] for o in OUTPUTS)
 
+#: Initial-disturbance parameters of CoupledGustROM: (name, unit, description). The ROM state
+#: starts at z(0) = Z0 chi0 with chi0 these six values (rates zero, air at rest): Z0 holds the
+#: ROM's oblique projection (``builder.rom.ReducedModel.initial_state``) of the six unit
+#: rigid-body displacements.
+INITIAL_PARAMETERS: tuple[tuple[str, str, str], ...] = (
+    ("initial.x", "m", "initial displacement x (trimmed stability axes, along the flight path)"),
+    ("initial.y", "m", "initial displacement y (trimmed stability axes, right)"),
+    ("initial.z", "m", "initial displacement z (trimmed stability axes, down)"),
+    ("initial.phi", "rad", "initial roll-angle perturbation"),
+    ("initial.theta", "rad", "initial pitch-angle perturbation (flight path unchanged: an angle-of-attack change)"),
+    ("initial.psi", "rad", "initial heading perturbation"),
+)
+
 #: gust direction -> (velocity input base name, rate input base name, axis text)
 INPUT_BASES = {"vertical": ("gust.w", "gust.w_dot", "body z, down: an up-gust is negative"),
                "lateral": ("gust.v", "gust.v_dot", "body y, right")}
@@ -97,31 +113,115 @@ def sha256_file(path: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# reading and checking
+# reading, checking and writing (shared by every ROM resource layout)
 # ---------------------------------------------------------------------------------------------
-def load_npz(source: Any) -> dict[str, Any]:
-    """Read a ROM npz (path or file object) with ``allow_pickle=False``; raise RomResourceError."""
+def read_npz(source: Any, matrix_keys: Sequence[str], string_keys: Sequence[str],
+             what: str = "ROM") -> dict[str, Any]:
+    """Read an npz (path or file object) with ``allow_pickle=False``: float64 matrices, string arrays.
+
+    Raises RomResourceError (naming ``what``) for a missing array, a wrong dtype or an unreadable file.
+    """
     try:
         with np.load(source, allow_pickle=False) as data:
-            missing = [k for k in MATRIX_KEYS + STRING_KEYS if k not in data.files]
+            missing = [k for k in (*matrix_keys, *string_keys) if k not in data.files]
             if missing:
-                raise RomResourceError(f"ROM resource lacks the arrays {missing}")
+                raise RomResourceError(f"{what} resource lacks the arrays {missing}")
             out: dict[str, Any] = {}
-            for k in MATRIX_KEYS:
+            for k in matrix_keys:
                 arr = data[k]
                 if arr.dtype.kind not in "fiu":
-                    raise RomResourceError(f"ROM array '{k}' has dtype {arr.dtype}, expected real numbers")
+                    raise RomResourceError(f"{what} array '{k}' has dtype {arr.dtype}, expected real numbers")
                 out[k] = np.array(arr, dtype=np.float64, order="C")
-            for k in STRING_KEYS:
+            for k in string_keys:
                 arr = data[k]
                 if arr.dtype.kind != "U":
-                    raise RomResourceError(f"ROM array '{k}' has dtype {arr.dtype}, expected strings")
+                    raise RomResourceError(f"{what} array '{k}' has dtype {arr.dtype}, expected strings")
                 out[k] = arr
     except RomResourceError:
         raise
     except Exception as exc:  # BadZipFile, ValueError (pickled objects), OSError, CRC errors ...
-        raise RomResourceError(f"cannot read the ROM resource: {type(exc).__name__}: {exc}") from None
+        raise RomResourceError(f"cannot read the {what} resource: {type(exc).__name__}: {exc}") from None
     return out
+
+
+def square_order(rom: Mapping[str, Any], what: str = "ROM") -> int:
+    """Order r of the square state matrix 'A' (r >= 1)."""
+    a = np.asarray(rom["A"])
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] < 1:
+        raise RomResourceError(f"{what} matrix 'A' must be square r x r, got shape {a.shape}")
+    return a.shape[0]
+
+
+def station_count(rom: Mapping[str, Any], what: str = "ROM") -> int:
+    """Number n_g of gust stations (length of the vector 'station_x')."""
+    sx = np.asarray(rom["station_x"])
+    if sx.ndim != 1 or sx.size < 1:
+        raise RomResourceError(f"{what} station_x must be a vector (n_g,), got shape {sx.shape}")
+    return sx.size
+
+
+def check_shapes(rom: Mapping[str, Any], expected: Mapping[str, tuple[int, ...]], dims: str,
+                 what: str = "ROM") -> None:
+    """Every array has its expected shape and only finite entries (``dims`` names the sizes in messages)."""
+    for key, shape in expected.items():
+        got = np.shape(rom[key])
+        if got != shape:
+            raise RomResourceError(f"{what} array '{key}' has shape {got}, expected {shape} ({dims})")
+    for key in expected:
+        arr = np.asarray(rom[key], dtype=np.float64)
+        if not np.all(np.isfinite(arr)):
+            bad = np.argwhere(~np.isfinite(arr))[0]
+            raise RomResourceError(f"{what} array '{key}' has a non-finite entry at {tuple(int(i) for i in bad)}")
+
+
+def check_registration(rom: Mapping[str, Any], n_stations: Optional[int], station_x: Optional[Sequence[float]],
+                       direction: Optional[str], what: str = "ROM") -> str:
+    """The ROM's direction is known and (when given) matches the FMU's n_g, station_x and direction; returns it."""
+    rom_direction = str(np.asarray(rom["direction"]).reshape(-1)[0]) if np.size(rom["direction"]) else ""
+    if rom_direction not in INPUT_BASES:
+        raise RomResourceError(f"{what} direction must be one of {sorted(INPUT_BASES)}, got {rom_direction!r}")
+    if direction is not None and rom_direction != direction:
+        raise RomResourceError(f"{what} direction {rom_direction!r} differs from the FMU's {direction!r}")
+    sx = np.asarray(rom["station_x"], dtype=np.float64)
+    if n_stations is not None and sx.size != int(n_stations):
+        raise RomResourceError(f"{what} has {sx.size} gust stations, the FMU registers {int(n_stations)}")
+    if station_x is not None:
+        ref = np.asarray(station_x, dtype=np.float64)
+        if ref.shape != sx.shape or not np.array_equal(ref, sx):
+            raise RomResourceError(f"{what} station_x differ from the station positions registered in the FMU")
+    return rom_direction
+
+
+def write_canonical_npz(arrays: Mapping[str, np.ndarray], keys: Sequence[str]) -> bytes:
+    """Bytes of an npz of ``arrays`` in the order ``keys`` with fixed zip dates and modes.
+
+    Equal arrays give byte-identical resources (``np.savez`` stamps the current time).
+    """
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as zf:
+        for key in keys:
+            item = io.BytesIO()
+            np.lib.format.write_array(item, np.asarray(arrays[key]), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.create_system = 3
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, item.getvalue(), compresslevel=9)
+    return buffer.getvalue()
+
+
+def feedthrough_dependencies(output_names: Sequence[str], d: np.ndarray, input_names: Sequence[str]) -> dict[str, list[str]]:
+    """FMU output name -> inputs it depends on directly (nonzero entries of the feedthrough matrix d)."""
+    d = np.asarray(d)
+    return {name: [input_names[j] for j in np.flatnonzero(d[k] != 0.0)] for k, name in enumerate(output_names)}
+
+
+# ---------------------------------------------------------------------------------------------
+# the CoupledGustROM resource
+# ---------------------------------------------------------------------------------------------
+def load_npz(source: Any) -> dict[str, Any]:
+    """Read a coupled-ROM npz (path or file object) with ``allow_pickle=False``; raise RomResourceError."""
+    return read_npz(source, MATRIX_KEYS, STRING_KEYS)
 
 
 def check_rom(rom: Mapping[str, Any], n_stations: Optional[int] = None,
@@ -129,46 +229,20 @@ def check_rom(rom: Mapping[str, Any], n_stations: Optional[int] = None,
     """Check the arrays of a ROM; return them normalised (strings as str, tuples of names).
 
     Checks: A square r x r (r >= 1), B and B_rate r x n_g, C n_y x r, D and D_rate n_y x n_g,
-    station_x (n_g,), every number finite, output_names equal to :data:`ROM_OUTPUT_NAMES` in
-    order, direction known, and (when given) n_g == ``n_stations``, station_x equal to
-    ``station_x`` and the direction equal to ``direction``.
+    Z0 r x 6, station_x (n_g,), every number finite, output_names equal to
+    :data:`ROM_OUTPUT_NAMES` in order, direction known, and (when given) n_g == ``n_stations``,
+    station_x equal to ``station_x`` and the direction equal to ``direction``.
     """
-    a = np.asarray(rom["A"])
-    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] < 1:
-        raise RomResourceError(f"ROM matrix 'A' must be square r x r, got shape {a.shape}")
-    r = a.shape[0]
-    sx = np.asarray(rom["station_x"])
-    if sx.ndim != 1 or sx.size < 1:
-        raise RomResourceError(f"ROM station_x must be a vector (n_g,), got shape {sx.shape}")
-    n_g = sx.size
+    r, n_g = square_order(rom), station_count(rom)
     names = tuple(str(s) for s in np.asarray(rom["output_names"]).reshape(-1))
     n_y = len(names)
-    expected = {"A": (r, r), "B": (r, n_g), "B_rate": (r, n_g), "C": (n_y, r), "D": (n_y, n_g),
-                "D_rate": (n_y, n_g), "station_x": (n_g,)}
-    for key, shape in expected.items():
-        got = np.shape(rom[key])
-        if got != shape:
-            raise RomResourceError(f"ROM array '{key}' has shape {got}, expected {shape} "
-                                   f"(r = {r}, n_g = {n_g}, n_y = {n_y})")
-    for key in MATRIX_KEYS:
-        arr = np.asarray(rom[key], dtype=np.float64)
-        if not np.all(np.isfinite(arr)):
-            bad = np.argwhere(~np.isfinite(arr))[0]
-            raise RomResourceError(f"ROM array '{key}' has a non-finite entry at {tuple(int(i) for i in bad)}")
+    check_shapes(rom, {"A": (r, r), "B": (r, n_g), "B_rate": (r, n_g), "C": (n_y, r), "D": (n_y, n_g),
+                       "D_rate": (n_y, n_g), "Z0": (r, 6), "station_x": (n_g,)},
+                 f"r = {r}, n_g = {n_g}, n_y = {n_y}")
     if names != ROM_OUTPUT_NAMES:
         raise RomResourceError(f"ROM output_names {list(names)} differ from the FMU's output map "
                                f"{list(ROM_OUTPUT_NAMES)}")
-    rom_direction = str(np.asarray(rom["direction"]).reshape(-1)[0]) if np.size(rom["direction"]) else ""
-    if rom_direction not in INPUT_BASES:
-        raise RomResourceError(f"ROM direction must be one of {sorted(INPUT_BASES)}, got {rom_direction!r}")
-    if direction is not None and rom_direction != direction:
-        raise RomResourceError(f"ROM direction {rom_direction!r} differs from the FMU's {direction!r}")
-    if n_stations is not None and n_g != int(n_stations):
-        raise RomResourceError(f"ROM has {n_g} gust stations, the FMU registers {int(n_stations)}")
-    if station_x is not None:
-        ref = np.asarray(station_x, dtype=np.float64)
-        if ref.shape != sx.shape or not np.array_equal(ref, sx.astype(np.float64)):
-            raise RomResourceError("ROM station_x differ from the station positions registered in the FMU")
+    rom_direction = check_registration(rom, n_stations, station_x, direction)
     variant = np.asarray(rom["variant"]).reshape(-1)
     return {**{k: np.array(rom[k], dtype=np.float64, order="C") for k in MATRIX_KEYS},
             "output_names": names,
@@ -178,37 +252,19 @@ def check_rom(rom: Mapping[str, Any], n_stations: Optional[int] = None,
 
 
 def canonical_npz(rom: Mapping[str, Any]) -> bytes:
-    """Bytes of a canonical npz of a checked ROM: fixed key order, float64, fixed zip dates.
-
-    Equal ROMs give byte-identical resources (``np.savez`` stamps the current time).
-    """
+    """Bytes of a canonical npz of a checked coupled ROM (fixed key order, float64, fixed zip dates)."""
     arrays = {k: np.ascontiguousarray(rom[k], dtype=np.float64) for k in MATRIX_KEYS}
     arrays["output_names"] = np.array(list(rom["output_names"]), dtype=str)
     arrays["labels"] = np.array(list(rom["labels"]), dtype=str)
     arrays["direction"] = np.array(str(rom["direction"]))
     arrays["variant"] = np.array(str(rom["variant"]))
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w") as zf:
-        for key in MATRIX_KEYS + STRING_KEYS:
-            item = io.BytesIO()
-            np.lib.format.write_array(item, arrays[key], allow_pickle=False)
-            info = zipfile.ZipInfo(f"{key}.npy", date_time=ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.create_system = 3
-            info.external_attr = 0o644 << 16
-            zf.writestr(info, item.getvalue(), compresslevel=9)
-    return buffer.getvalue()
+    return write_canonical_npz(arrays, MATRIX_KEYS + STRING_KEYS)
 
 
 def direct_dependencies(rom: Mapping[str, Any]) -> dict[str, list[str]]:
     """FMU output name -> gust inputs it depends on directly (nonzero entries of D and D')."""
-    d, d_rate = np.asarray(rom["D"]), np.asarray(rom["D_rate"])
-    w, w_dot = input_names(str(rom["direction"]), d.shape[1])
-    deps = {}
-    for k, name in enumerate(FMU_OUTPUT_NAMES):
-        deps[name] = ([w[j] for j in np.flatnonzero(d[k] != 0.0)]
-                      + [w_dot[j] for j in np.flatnonzero(d_rate[k] != 0.0)])
-    return deps
+    w, w_dot = input_names(str(rom["direction"]), np.shape(rom["D"])[1])
+    return feedthrough_dependencies(FMU_OUTPUT_NAMES, np.hstack([rom["D"], rom["D_rate"]]), w + w_dot)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -282,6 +338,8 @@ def first_non_finite(values: np.ndarray) -> Optional[int]:
     return int(bad[0]) if bad.size else None
 
 
-__all__ = ["ZohCache", "first_non_finite", "MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "OUTPUTS", "ROM_OUTPUT_NAMES", "FMU_OUTPUT_NAMES",
-           "GAF_UNIT", "INPUT_BASES", "RomResourceError", "input_names", "sha256_file", "load_npz", "check_rom",
-           "canonical_npz", "direct_dependencies", "expm", "zoh"]
+__all__ = ["ZohCache", "first_non_finite", "MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "OUTPUTS",
+           "ROM_OUTPUT_NAMES", "FMU_OUTPUT_NAMES", "INITIAL_PARAMETERS", "GAF_UNIT", "INPUT_BASES",
+           "RomResourceError", "input_names", "sha256_file", "read_npz", "square_order", "station_count",
+           "check_shapes", "check_registration", "write_canonical_npz", "feedthrough_dependencies", "load_npz",
+           "check_rom", "canonical_npz", "direct_dependencies", "expm", "zoh"]

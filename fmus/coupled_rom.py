@@ -17,48 +17,46 @@ rates (perturbations in the trimmed stability frame), ``loads.F[1..3]`` (N) and
 mass-normalised rigid-body modes, N/kg^0.5). ``station.x[i]`` (calculated parameters) are the
 gust-station positions of the ROM (body x relative to the CG, forward positive).
 
-Time stepping: zero-order hold. fmi2DoStep(t, h) holds the inputs set for time t,
-v_n = (g(t), g_dot(t)), constant over [t, t + h] and advances the state exactly for that input,
+Initial state: parameters ``initial.x, initial.y, initial.z, initial.phi, initial.theta,
+initial.psi`` (a rigid-body displacement chi0 of the trimmed aircraft in stability axes, rates
+zero, air at rest; default 0) give z(0) = Z0 chi0 with Z0 the ROM's oblique projection of the
+six unit displacements (``builder.rom.ReducedModel.initial_state``).
 
-    z_{n+1} = Phi z_n + Gamma v_n,   Phi = e^{A h},   Gamma = int_0^h e^{A s} ds [B, B'],
-
-from the matrix exponential of the augmented matrix [[A, B, B'], [0, 0, 0]] h, computed once per
-distinct h (cached). The outputs are y = C z + D g + D' g_dot with the current state and the
-current inputs: they have direct feedthrough (declared in ModelStructure from the nonzero
-entries of D and D'), are recomputed whenever an input is set, and at the end of a step use
-the held inputs until the host sets new ones. The state starts at z = 0 (trimmed flight, still
-air); fmi2Reset returns to it. Compared with the exact first-order hold of
-``ReducedModel.simulate`` for sampled inputs the scheme is first-order accurate in h.
+Time stepping (``_linear_rom_slave``): zero-order hold. fmi2DoStep(t, h) holds the inputs set
+for time t, v_n = (g(t), g_dot(t)), constant over [t, t + h] and advances the state exactly,
+z_{n+1} = Phi z_n + Gamma v_n with Phi = e^{A h} and Gamma = int_0^h e^{A s} ds [B, B'] (cached
+per distinct h). The outputs y = C z + D g + D' g_dot have direct feedthrough (declared in
+ModelStructure from the nonzero entries of D and D'). fmi2Reset returns to z(0). Compared with
+the exact first-order hold of ``ReducedModel.simulate`` for sampled inputs the scheme is
+first-order accurate in h; with ``hold="zero"`` ``ReducedModel.simulate`` is the same scheme.
 
 The ROM matrices travel as ``resources/coupled_rom.npz`` (read with ``allow_pickle=False``).
 At instantiation the slave checks the SHA-256 the builder wrote into the options, the shapes
-(A r x r, B and B' r x n_g, C n_y x r, D and D' n_y x n_g), finiteness, the output order, and
-that n_g and the station positions match the registered ones; a failed check, a non-finite
-input or a non-finite state is reported as fmi2Error with the reason logged (at the first
-call after instantiation for a bad resource), never a crash.
+(A r x r, B and B' r x n_g, C n_y x r, D and D' n_y x n_g, Z0 r x 6), finiteness, the output
+order, and that n_g and the station positions match the registered ones; a failed check, a
+non-finite input or parameter, or a non-finite state is reported as fmi2Error with the reason
+logged, never a crash.
 """
 from __future__ import annotations
-
-import os
 
 import numpy as np
 
 if __package__:
     from . import _fmu_runtime as rt
     from . import _rom_resource as rr
+    from . import _linear_rom_slave as lrs
 else:  # inside an FMU: the helpers are top-level modules whose names are unique to this FMU
     import importlib
 
     rt = importlib.import_module(__name__ + "__fmu_runtime")
     rr = importlib.import_module(__name__ + "__rom_resource")
+    lrs = importlib.import_module(__name__ + "__linear_rom_slave")
 
-from pythonfmu.enums import Fmi2Causality, Fmi2Variability
+from pythonfmu.enums import Fmi2Causality
 
 # pythonfmu's C++ loader finds the slave class with the regex ``^class (\w+)\(\s*Fmi2Slave\s*\):``
-# so the base class must be spelled ``Fmi2Slave`` here; it is gustrom's error-handling base.
-Fmi2Slave = rt.GustromSlave
-
-MAX_CACHED_STEPS = 16  #: distinct step sizes whose (Phi, Gamma) are kept
+# so the base class must be spelled ``Fmi2Slave`` here; it is gustrom's ZOH ROM slave.
+Fmi2Slave = lrs.LinearRomSlave
 
 
 class CoupledGustROM(Fmi2Slave):
@@ -67,116 +65,31 @@ class CoupledGustROM(Fmi2Slave):
     author = "gustrom"
     description = ("Monolithic gust ROM (paper Eq. 13): gust velocities at the ROM stations in, rigid-body "
                    "motion, body-axis loads, CL, Cm, load factor and GAFs out (SI, zero-order hold)")
+    what = "ROM"
+    default_resource = rr.RESOURCE_NAME
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**kwargs)
-        opts = self.options
-        n = int(opts.get("n_stations", 0))
-        self.direction = str(opts.get("direction", "vertical"))
-        station_x = [float(x) for x in opts.get("station_x", [])]
-        if n < 1 or len(station_x) != n or self.direction not in rr.INPUT_BASES:
-            # cannot happen for an FMU written by builder.fmu_export.build_coupled_rom
-            raise ValueError(f"build options need n_stations >= 1, {n} station_x and a known direction")
-        self.n = n
-        self.station_x = station_x
-        n_y = len(rr.OUTPUTS)
-        self.u = np.zeros(2 * n)          # (g, g_dot) set by the host
-        self.z = np.zeros(0)
-        self.y = np.zeros(n_y)
-        self.dirty = True
-        self.zoh_cache = None
-        self.rom = None
-        self.resource_error = ""
+    def input_variables(self) -> list[lrs.Variable]:
+        return self.gust_input_variables()
 
-        self.w_names, self.w_dot_names = rr.input_names(self.direction, n)
-        self.input_names = self.w_names + self.w_dot_names
-        _, _, axis = rr.INPUT_BASES[self.direction]
-        for i in range(n):
-            self.register_variable(rt.RealVar(
-                rt.structured("station.x", i + 1), unit="m", causality=Fmi2Causality.calculatedParameter,
-                variability=Fmi2Variability.fixed,
-                description=(f"body x of gust station {i + 1} relative to the CG (forward positive), "
-                             f"fixed by the ROM: {station_x[i]:.9g} m"),
-                getter=lambda i=i: self.station_x[i]))
-        for k, name in enumerate(self.input_names):
-            rate = k >= n
-            i = k - n if rate else k
-            text = (f"time rate of {self.w_names[i]}" if rate else
-                    f"gust velocity at station {i + 1} ({axis})")
-            self.register_variable(rt.RealVar(
-                name, unit="m/s2" if rate else "m/s", causality=Fmi2Causality.input,
-                variability=Fmi2Variability.continuous, start=0.0, description=text,
-                getter=lambda k=k: float(self.u[k]), setter=lambda v, k=k: self._set_input(k, v)))
-        for k, (_, name, unit, text) in enumerate(rr.OUTPUTS):
-            self.register_variable(rt.RealVar(
-                name, unit=unit, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                description=text, getter=lambda k=k: self._output(k)))
-        self.finish_registration()
-        try:
-            self.rom = self._load_resource()
-            self.z = np.zeros(self.rom["A"].shape[0])
-        except rr.RomResourceError as exc:
-            self.resource_error = f"{self.instance_name}: ROM resource rejected: {exc}"
-            self.fail(self.resource_error)
+    def output_variables(self) -> list[lrs.Variable]:
+        return [o[1:] for o in rr.OUTPUTS]
 
-    # ----------------------------------------------------------------------------------------
-    def _load_resource(self) -> dict:
-        if not self.resources:
-            raise rr.RomResourceError("no resources folder")
-        name = str(self.options.get("rom_resource", rr.RESOURCE_NAME))
-        path = os.path.join(self.resources, name)
-        if not os.path.isfile(path):
-            raise rr.RomResourceError(f"file {name!r} not found in the resources folder")
-        expected = str(self.options.get("rom_sha256", ""))
-        actual = rr.sha256_file(path)
-        if actual != expected:
-            raise rr.RomResourceError(f"SHA-256 of {name!r} is {actual}, the build recorded {expected or 'none'} "
-                                      "(damaged or replaced resource)")
-        return rr.check_rom(rr.load_npz(path), n_stations=self.n, station_x=self.station_x,
-                            direction=self.direction)
+    def register_parameters(self) -> None:
+        super().register_parameters()
+        for name, unit, text in rr.INITIAL_PARAMETERS:
+            self.add_real(name, 0.0, causality=Fmi2Causality.parameter, unit=unit, description=text)
 
-    def _set_input(self, k: int, value: float) -> None:
-        self.u[k] = float(value)
-        self.dirty = True
+    def read_model(self, path: str) -> dict[str, np.ndarray]:
+        rom = rr.check_rom(rr.load_npz(path), n_stations=self.n, station_x=self.station_x,
+                           direction=self.direction)
+        return {"A": rom["A"], "B_s": np.hstack([rom["B"], rom["B_rate"]]), "C": rom["C"],
+                "D": np.hstack([rom["D"], rom["D_rate"]]), "Z0": rom["Z0"]}
 
-    def _output(self, k: int) -> float:
-        if self.dirty and self.rom is not None:
-            rom, n = self.rom, self.n
-            g, g_dot = self.u[:n], self.u[n:]
-            self.y = rom["C"] @ self.z + rom["D"] @ g + rom["D_rate"] @ g_dot
-            self.dirty = False
-        return float(self.y[k])
-
-    def _check_input_values(self) -> None:
-        k = rr.first_non_finite(self.u)
-        if k is not None:
-            raise rt.ParameterError(f"input '{self.input_names[k]}' must be finite, got {self.u[k]!r}")
-
-    def discretisation(self, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """(Phi, Gamma) of the zero-order hold for step h (cached per distinct h)."""
-        if self.zoh_cache is None:
-            rom = self.rom
-            self.zoh_cache = rr.ZohCache(rom["A"], np.hstack([rom["B"], rom["B_rate"]]), MAX_CACHED_STEPS)
-        try:
-            return self.zoh_cache.get(h)
-        except OverflowError as exc:
-            raise rt.ParameterError(str(exc)) from exc
-
-    # -- GustromSlave interface ---------------------------------------------------------------
     def check_parameters(self) -> None:
-        if self.resource_error:
-            raise rt.ParameterError(self.resource_error)
+        super().check_parameters()
+        for name, _, _ in rr.INITIAL_PARAMETERS:
+            rt.check_finite(name, self.values[name])
 
-    def start(self) -> None:
-        self._check_input_values()
-        self.z = np.zeros(self.rom["A"].shape[0])
-        self.dirty = True
-
-    def advance(self, t: float, dt: float) -> None:
-        self._check_input_values()
-        phi, gamma = self.discretisation(dt)
-        z = phi @ self.z + gamma @ self.u
-        if not np.all(np.isfinite(z)):
-            raise rt.ParameterError("the ROM state became non-finite")
-        self.z = z
-        self.dirty = True
+    def initial_state(self) -> np.ndarray:
+        chi0 = np.array([self.values[name] for name, _, _ in rr.INITIAL_PARAMETERS])
+        return self.model["Z0"] @ chi0

@@ -25,28 +25,47 @@ magnitude T acts horizontally along the current heading psi through the CG. The 
 it to the left-hand side breaks the algebraic loop between acceleration and aerodynamic load.
 The symmetric part of M_rb + M_add must be positive definite.
 
-Initial state: level trimmed flight at ``altitude0`` with pitch theta0 = ``alpha0``, zero
-roll and heading, nu_t0 = U0 (cos alpha0, 0, sin alpha0), omega = 0. The default ``trim.F``
-makes that state an exact equilibrium with the default mass, g, alpha0 and thrust.
+Initial state
+-------------
+The trimmed state is level flight at ``altitude0`` with attitude (phi, theta, psi) =
+(0, ``alpha0``, 0), body velocity nu_t0 = U0 (cos alpha0, 0, sin alpha0) and omega = 0; the
+default ``trim.F`` makes it an exact equilibrium with the default mass, g, alpha0 and thrust.
+The parameters ``delta_euler0[1..3]`` = (dphi, dtheta, dpsi) perturb the initial attitude to
+(dphi, alpha0 + dtheta, dpsi) while the Earth-axis velocity of the trimmed flight,
+v_E0 = R_eb(trim) nu_t0 = (U0, 0, 0), is kept: the initial body velocity is
+nu_t(0) = R_be(q(0)) v_E0, so a pitch perturbation changes the angle of attack and a roll or
+yaw perturbation adds sideslip. They must be finite with |alpha0 + dtheta| < pi/2 (``euler``
+reports angles in (-pi, pi]). The initial position and omega(0) = 0 are not perturbed.
 
 Outputs
 -------
-States (``position``, ``quaternion``, ``euler`` = (phi, theta, psi), ``velocity``, ``rates``),
-``load_factor`` n_z = -(F_aero,z + T_b,z) / (m g) with F_aero = trim.F + aero.F - (M_add nu_dot)
-the complete aerodynamic force including its apparent-mass part (= cos(theta) in level trim),
-and the motion signals for an aerodynamic ROM: ``motion.dV`` = V_rel,b - V_rel,b0 with the
-relative wind V_rel,b = -R_be v_E = -nu_t (air at rest) and V_rel,b0 = -nu_t0,
-``motion.omega`` = (p, q, r), and ``motion.dV_dot`` = -d(nu_t)/dt, ``motion.omega_dot`` =
-d(omega)/dt evaluated from the equations of motion at the end of the step.
+States (``position``, ``quaternion``, ``euler`` = (phi, theta, psi), ``velocity``, ``rates``);
+the complete perturbation aerodynamic loads in body axes about the CG, including the
+apparent-mass part,
+
+    ``loads.F`` = aero.F - (M_add nu_dot)[1..3],   ``loads.M`` = aero.M - (M_add nu_dot)[4..6],
+
+with nu_dot = d/dt(u, v, w, p, q, r) (what a full-order model reports as its aerodynamic load
+perturbation: the trim loads are body fixed, so they are not part of it);
+``load_factor`` n_z = -(trim.F[3] + loads.F[3] + T_b,z) / (m g), i.e. with the complete
+aerodynamic force (= cos(theta) in level trim); and the motion signals for an aerodynamic ROM:
+``motion.dV`` = V_rel,b - V_rel,b0 = -(nu_t - nu_t0) with the relative wind
+V_rel,b = -R_be v_E = -nu_t (air at rest) and V_rel,b0 = -nu_t0 (the trimmed value, also when
+``delta_euler0`` is nonzero: then motion.dV(0) = nu_t0 - nu_t(0) != 0), ``motion.omega`` =
+(p, q, r), and ``motion.dV_dot`` = -d(nu_t)/dt, ``motion.omega_dot`` = d(omega)/dt. The
+accelerations nu_dot in ``loads``, ``load_factor`` and ``motion.*_dot`` are evaluated from the
+equations of motion at the current state with the current inputs: these outputs have direct
+feedthrough from ``aero.F``/``aero.M`` (declared in ModelStructure) and are re-evaluated when
+an input is set. The state outputs (position, attitude, velocities, rates, ``motion.dV``,
+``motion.omega``) do not depend on the inputs directly.
 
 Integration
 -----------
 Classical 4th-order Runge-Kutta. Each communication step dt is split into
 N = ceil(dt / max_step) equal internal steps (so the internal step is min(dt, max_step) up to
 rounding the division to a whole number). The inputs are held constant over the
-communication step (zero-order hold at the value set before ``fmi2DoStep``), so outputs at
-the end of a step depend on the inputs only through the step just taken: no output has
-direct feedthrough from an input (``dependencies=""``).
+communication step (zero-order hold at the value set before ``fmi2DoStep``), so the state at
+the end of a step depends on the inputs only through the step just taken.
 """
 from __future__ import annotations
 
@@ -100,13 +119,23 @@ def euler_from_quaternion(q: Vector) -> Vector:
     return [phi, theta, psi]
 
 
+def earth_from_body(q: Vector, vb: Vector) -> Vector:
+    """Earth-axis components R_eb(q) vb of the body-axis vector vb."""
+    r = rotation_body_to_earth(q)
+    return [r[i][0] * vb[0] + r[i][1] * vb[1] + r[i][2] * vb[2] for i in range(3)]
+
+
+def body_from_earth(q: Vector, ve: Vector) -> Vector:
+    """Body-axis components R_be(q) ve = R_eb(q)^T ve of the Earth-axis vector ve."""
+    r = rotation_body_to_earth(q)
+    return [r[0][j] * ve[0] + r[1][j] * ve[1] + r[2][j] * ve[2] for j in range(3)]
+
+
 def gravity_and_thrust_body(q: Vector, mass: float, g: float, thrust: float) -> Vector:
     """Body-axis force of gravity m g e_z(Earth) and horizontal thrust along the heading."""
-    r = rotation_body_to_earth(q)
     q0, q1, q2, q3 = q
     psi = math.atan2(2 * (q0 * q3 + q1 * q2), 1 - 2 * (q2 * q2 + q3 * q3))
-    fe = (thrust * math.cos(psi), thrust * math.sin(psi), mass * g)
-    return [r[0][j] * fe[0] + r[1][j] * fe[1] + r[2][j] * fe[2] for j in range(3)]  # R_be fe
+    return body_from_earth(q, [thrust * math.cos(psi), thrust * math.sin(psi), mass * g])
 
 
 def thrust_body(q: Vector, thrust: float) -> Vector:
@@ -114,10 +143,31 @@ def thrust_body(q: Vector, thrust: float) -> Vector:
     return gravity_and_thrust_body(q, 0.0, 0.0, thrust)
 
 
+def trimmed_velocity(alpha0: float, u0: float) -> Vector:
+    """Body velocity nu_t0 = u0 (cos alpha0, 0, sin alpha0) of level trimmed flight."""
+    return [u0 * math.cos(alpha0), 0.0, u0 * math.sin(alpha0)]
+
+
+def initial_attitude_and_velocity(alpha0: float, u0: float, delta_euler: Vector) -> tuple[Vector, Vector]:
+    """Initial quaternion and body velocity of the trimmed flight with perturbed attitude.
+
+    The attitude is (0, alpha0, 0) + ``delta_euler`` (3-2-1 Euler angles, rad); the Earth-axis
+    velocity is the trimmed one, v_E0 = R_eb(trim) nu_t0 with nu_t0 = u0 (cos alpha0, 0, sin alpha0),
+    so the body velocity is R_be(q) v_E0.
+    """
+    dphi, dtheta, dpsi = delta_euler
+    v_earth = earth_from_body(quaternion_from_euler(0.0, alpha0, 0.0), trimmed_velocity(alpha0, u0))
+    q = quaternion_from_euler(dphi, alpha0 + dtheta, dpsi)
+    return q, body_from_earth(q, v_earth)
+
+
 def trim_force(mass: float, g: float, alpha0: float, thrust: float) -> Vector:
     """Body-fixed trim aerodynamic force that balances gravity and thrust in level flight at alpha0."""
     return [-f for f in gravity_and_thrust_body(quaternion_from_euler(0.0, alpha0, 0.0), mass, g, thrust)]
 
+
+#: Output groups that depend on the accelerations, hence directly on the aerodynamic inputs.
+ACCELERATION_OUTPUTS = ("motion.dV_dot", "motion.omega_dot", "loads.F", "loads.M")
 
 DEFAULTS = dict(mass=220000.0, Ixx=1.88e7, Iyy=3.42e7, Izz=5.13e7, Ixz=9.9e5, g=9.80665,
                 U0=0.85 * 299.5, alpha0=0.03, altitude0=10000.0, thrust=1.2e5, max_step=0.005)
@@ -158,9 +208,15 @@ class FlightDynamics6DOF(Fmi2Slave):
                 unit = ("kg" if j < 3 else "kg.m") if i < 3 else ("kg.m" if j < 3 else "kg.m2")
                 self.add_real(self.added[i][j], 0.0, causality=par, unit=unit,
                               description=f"apparent-mass matrix entry ({i + 1},{j + 1}): aero loads contain -M_add d/dt(u,v,w,p,q,r)")
+        self.delta_euler0 = rt.names("delta_euler0", 3)
+        for name, angle in zip(self.delta_euler0, ("roll phi", "pitch theta", "heading psi")):
+            self.add_real(name, 0.0, causality=par, unit="rad",
+                          description=f"initial {angle} perturbation relative to the trimmed attitude (0, alpha0, 0), "
+                                      "Earth-axis velocity of the trimmed flight kept")
         self.add_real("max_step", d["max_step"], causality=par, unit="s", description="largest internal RK4 step")
         self.aero_f = rt.names("aero.F", 3)
         self.aero_m = rt.names("aero.M", 3)
+        self.input_names = frozenset((*self.aero_f, *self.aero_m))
         for i, name in enumerate(self.aero_f):
             self.add_real(name, 0.0, causality=inp, unit="N", description=f"perturbation aerodynamic force, body axis {i + 1} (without apparent mass)")
         for i, name in enumerate(self.aero_m):
@@ -175,18 +231,28 @@ class FlightDynamics6DOF(Fmi2Slave):
             self.out[base] = rt.names(base, n)
             for i, name in enumerate(self.out[base]):
                 self.add_real(name, 0.0, causality=out, unit=unit, depends_on=(), description=f"{text}, component {i + 1}")
-        self.add_real("load_factor", 0.0, causality=out, unit="1", depends_on=(),
+        feedthrough = {"depends_on": (*self.aero_f, *self.aero_m)}
+        self.add_real("load_factor", 0.0, causality=out, unit="1", **feedthrough,
+                      getter=lambda: self.acceleration_output("load_factor"),
                       description="normal load factor n_z = -(aero z force incl. trim and apparent mass + thrust z)/(m g)")
         motion = [("motion.dV", "m/s", "perturbation of the body-axis relative air velocity, V_rel - V_rel0"),
                   ("motion.omega", "rad/s", "body rates (p, q, r) for the aerodynamic ROM"),
                   ("motion.dV_dot", "m/s2", "time derivative of motion.dV (end of step)"),
                   ("motion.omega_dot", "rad/s2", "body angular acceleration (end of step)")]
-        for base, unit, text in motion:
+        loads = [("loads.F", "N", "complete perturbation aerodynamic force in body axes incl. apparent mass, "
+                                  "aero.F - (M_add nu_dot)[1..3]"),
+                 ("loads.M", "N.m", "complete perturbation aerodynamic moment about the CG in body axes incl. "
+                                    "apparent mass, aero.M - (M_add nu_dot)[4..6]")]
+        for base, unit, text in motion + loads:
             self.out[base] = rt.names(base, 3)
+            direct = base in ACCELERATION_OUTPUTS
             for i, name in enumerate(self.out[base]):
-                self.add_real(name, 0.0, causality=out, unit=unit, depends_on=(), description=f"{text}, component {i + 1}")
+                self.add_real(name, 0.0, causality=out, unit=unit, **(feedthrough if direct else {"depends_on": ()}),
+                              getter=(lambda n=name: self.acceleration_output(n)) if direct else None,
+                              description=f"{text}, component {i + 1}")
         self.finish_registration()
         self.state: Vector = []
+        self.accelerations_stale = False
 
     # ----------------------------------------------------------------------------------------
     def total_mass_matrix(self) -> np.ndarray:
@@ -201,7 +267,8 @@ class FlightDynamics6DOF(Fmi2Slave):
     def check_parameters(self) -> None:
         v = self.values
         scalars = ["mass", "Ixx", "Iyy", "Izz", "Ixz", "g", "U0", "alpha0", "altitude0", "thrust",
-                   "max_step", *self.trim_f, *self.trim_m, *(n for row in self.added for n in row)]
+                   "max_step", *self.trim_f, *self.trim_m, *(n for row in self.added for n in row),
+                   *self.delta_euler0]
         for name in scalars:
             rt.check_finite(name, v[name])
         if v["mass"] <= 0.0:
@@ -217,6 +284,10 @@ class FlightDynamics6DOF(Fmi2Slave):
             raise rt.ParameterError(f"'U0' must be >= 0, got {v['U0']!r} m/s")
         if not abs(v["alpha0"]) < 0.5 * math.pi:
             raise rt.ParameterError(f"'alpha0' must satisfy |alpha0| < pi/2, got {v['alpha0']!r} rad")
+        dtheta = self.delta_euler0[1]
+        if not abs(v["alpha0"] + v[dtheta]) < 0.5 * math.pi:
+            raise rt.ParameterError(f"'{dtheta}' = {v[dtheta]!r} rad gives the initial pitch angle alpha0 + {dtheta} = "
+                                    f"{v['alpha0'] + v[dtheta]!r} rad; it must satisfy |alpha0 + {dtheta}| < pi/2")
         if v["max_step"] <= 0.0:
             raise rt.ParameterError(f"'max_step' must be > 0, got {v['max_step']!r} s")
         key = tuple(v[n] for n in ("mass", "Ixx", "Iyy", "Izz", "Ixz", *(n for row in self.added for n in row)))
@@ -233,10 +304,9 @@ class FlightDynamics6DOF(Fmi2Slave):
 
     def start(self) -> None:
         v = self.values
-        a0 = v["alpha0"]
-        q = quaternion_from_euler(0.0, a0, 0.0)
-        self.nu0 = [v["U0"] * math.cos(a0), 0.0, v["U0"] * math.sin(a0)]
-        self.state = [0.0, 0.0, -v["altitude0"], *q, *self.nu0, 0.0, 0.0, 0.0]
+        self.nu0 = trimmed_velocity(v["alpha0"], v["U0"])
+        q, nu = initial_attitude_and_velocity(v["alpha0"], v["U0"], [v[n] for n in self.delta_euler0])
+        self.state = [0.0, 0.0, -v["altitude0"], *q, *nu, 0.0, 0.0, 0.0]
         self.publish(self.state)
 
     # ----------------------------------------------------------------------------------------
@@ -246,7 +316,6 @@ class FlightDynamics6DOF(Fmi2Slave):
         m, ixx, iyy, izz, ixz = v["mass"], v["Ixx"], v["Iyy"], v["Izz"], v["Ixz"]
         q = x[3:7]
         u, vv, w, p, qq, r = x[7:13]
-        r_eb = rotation_body_to_earth(q)
         fgt = gravity_and_thrust_body(q, m, v["g"], v["thrust"])
         fx = fa[0] + fgt[0] - m * (qq * w - r * vv)
         fy = fa[1] + fgt[1] - m * (r * u - p * w)
@@ -258,9 +327,7 @@ class FlightDynamics6DOF(Fmi2Slave):
         rhs = (fx, fy, fz, mx, my, mz)
         acc = [sum(a * b for a, b in zip(row, rhs)) for row in self.m_inv]
         q0, q1, q2, q3 = q
-        dx = [r_eb[0][0] * u + r_eb[0][1] * vv + r_eb[0][2] * w,
-              r_eb[1][0] * u + r_eb[1][1] * vv + r_eb[1][2] * w,
-              r_eb[2][0] * u + r_eb[2][1] * vv + r_eb[2][2] * w,
+        dx = [*earth_from_body(q, [u, vv, w]),
               0.5 * (-q1 * p - q2 * qq - q3 * r),
               0.5 * (q0 * p + q2 * r - q3 * qq),
               0.5 * (q0 * qq + q3 * p - q1 * r),
@@ -268,8 +335,8 @@ class FlightDynamics6DOF(Fmi2Slave):
               *acc]
         return dx, acc
 
-    def loads(self) -> tuple[Vector, Vector]:
-        """Trim + perturbation aerodynamic force and moment (without apparent mass)."""
+    def input_loads(self) -> tuple[Vector, Vector]:
+        """Trim + input perturbation aerodynamic force and moment (without apparent mass)."""
         v = self.values
         fa = [v[t] + v[a] for t, a in zip(self.trim_f, self.aero_f)]
         ma = [v[t] + v[a] for t, a in zip(self.trim_m, self.aero_m)]
@@ -278,7 +345,7 @@ class FlightDynamics6DOF(Fmi2Slave):
     def advance(self, t: float, dt: float) -> None:
         n = max(1, math.ceil(dt / self.values["max_step"] - 1e-9))
         h = dt / n
-        fa, ma = self.loads()
+        fa, ma = self.input_loads()
         x = self.state
         f = self.derivatives
         for _ in range(n):
@@ -295,21 +362,46 @@ class FlightDynamics6DOF(Fmi2Slave):
         self.state = x
         self.publish(x)
 
-    def publish(self, x: Vector) -> None:
-        """Write all outputs for state x (accelerations with the currently held inputs)."""
+    def perturbation_loads(self, acc: Vector) -> Vector:
+        """Complete perturbation aerodynamic loads (F, M) = (aero.F, aero.M) - M_add acc (6 values)."""
         v = self.values
-        fa, ma = self.loads()
-        _, acc = self.derivatives(x, fa, ma)
+        aero = [v[n] for n in (*self.aero_f, *self.aero_m)]
+        return [a - sum(m * b for m, b in zip(row, acc)) for a, row in zip(aero, self.m_add)]
+
+    def publish(self, x: Vector) -> None:
+        """Write the state outputs for state x; the acceleration outputs follow on demand."""
         q = x[3:7]
         groups = {"position": x[0:3], "quaternion": q, "euler": euler_from_quaternion(q),
                   "velocity": x[7:10], "rates": x[10:13],
                   "motion.dV": [-(a - b) for a, b in zip(x[7:10], self.nu0)],
-                  "motion.omega": x[10:13],
-                  "motion.dV_dot": [-a for a in acc[0:3]],
-                  "motion.omega_dot": acc[3:6]}
+                  "motion.omega": x[10:13]}
+        self.write_groups(groups)
+        self.accelerations_stale = True
+
+    def write_groups(self, groups: dict[str, Vector]) -> None:
         for base, values in groups.items():
             for name, value in zip(self.out[base], values):
-                v[name] = float(value)
-        apparent_z = sum(self.m_add[2][j] * acc[j] for j in range(6))
-        f_aero_z = fa[2] - apparent_z
-        v["load_factor"] = -(f_aero_z + thrust_body(q, v["thrust"])[2]) / (v["mass"] * v["g"])
+                self.values[name] = float(value)
+
+    def acceleration_output(self, name: str) -> float:
+        """An output that depends on the accelerations (state and current inputs), refreshed if stale."""
+        if self.accelerations_stale and self.state:
+            self.publish_accelerations(self.state)
+        return self.values[name]
+
+    def publish_accelerations(self, x: Vector) -> None:
+        """Write loads, load_factor and motion.*_dot for state x and the current inputs."""
+        v = self.values
+        fa, ma = self.input_loads()
+        _, acc = self.derivatives(x, fa, ma)
+        loads = self.perturbation_loads(acc)
+        self.write_groups({"motion.dV_dot": [-a for a in acc[0:3]], "motion.omega_dot": acc[3:6],
+                           "loads.F": loads[0:3], "loads.M": loads[3:6]})
+        f_aero_z = v[self.trim_f[2]] + loads[2]
+        v["load_factor"] = -(f_aero_z + thrust_body(x[3:7], v["thrust"])[2]) / (v["mass"] * v["g"])
+        self.accelerations_stale = False
+
+    def _store(self, name: str, value: float, cast) -> None:
+        super()._store(name, value, cast)
+        if name in self.input_names:
+            self.accelerations_stale = True

@@ -4,9 +4,17 @@ Gust shape (CS-25.341(a)(2))::
 
     U(s) = (U_ds / 2) (1 - cos(pi s / H))   for 0 <= s <= 2 H,   0 otherwise,
 
-with s the distance the gust front has travelled past a station. The gust is frozen in the
-air and the aircraft flies through it at the true airspeed U_inf (``airspeed``), so the front
-reaches station i (body x_i, forward positive, x_1 the most forward) at
+with s the distance the gust front has travelled past a station and H the gust gradient
+("gust gradient H ... i.e. half the gust length"). H is given either directly (``H``) or
+through the gust length ``L`` = 2 H: ``L`` = 0 (its start value) means "use ``H``", ``L`` > 0
+means H = L / 2; giving ``L`` > 0 together with an ``H`` changed from its start value to
+anything but L / 2 is an error naming both, and so is a negative or non-finite ``L``. The
+resulting H must lie in 9..107 m unless ``allow_any_length`` is set (then any H > 0). An ``H``
+set to exactly its start value cannot be told from an unset one, so it never conflicts.
+
+The gust is frozen in the air and the aircraft flies through it at the true airspeed U_inf
+(``airspeed``), so the front reaches station i (body x_i, forward positive, x_1 the most
+forward) at
 
     t_i = t_start + (x_1 - x_i) / U_inf,    s_i(t) = U_inf (t - t_i).
 
@@ -23,7 +31,8 @@ design velocity is an up-gust) and ``gust.w_dot[i]`` for ``direction`` = 1 (vert
 ``gust.v[i]`` = +U (air moving toward +y) and ``gust.v_dot[i]`` for ``direction`` = 2
 (lateral); the other direction's outputs are 0. The rates are analytic:
 dU/dt = (U_ds / 2) (pi / H) sin(pi s / H) U_inf. Outputs are evaluated exactly at each
-communication point (no integration). ``gust.U_ds`` is the design velocity used (TAS, m/s).
+communication point (no integration). ``gust.U_ds`` is the design velocity used (TAS, m/s)
+and ``gust.H`` the gust gradient used (m).
 
 The number of stations n is fixed when the FMU is built (build option ``n_stations``,
 default 8).
@@ -47,6 +56,7 @@ Fmi2Slave = rt.GustromSlave
 
 DEFAULT_STATIONS = 8
 H_MIN, H_MAX = 9.0, 107.0  #: CS-25 gust gradient range, m
+H_L_RTOL = 1e-12  #: relative tolerance within which an explicit H counts as equal to L / 2
 U_REF_POINTS = ((0.0, 17.07), (4572.0, 13.41), (18288.0, 6.36))  #: (altitude m, U_ref m/s EAS)
 
 
@@ -87,6 +97,24 @@ def design_gust_velocity_tas(gradient: float, fg: float, altitude: float) -> flo
     return u_eas * math.sqrt(rt.ISA_RHO0 / rho)
 
 
+def gust_gradient(h: float, length: float, h_start: float) -> float:
+    """Gust gradient H (m) to use from the parameters ``H`` = h and ``L`` = length (L = 2 H).
+
+    ``length`` = 0 selects ``h``; ``length`` > 0 selects length / 2, and then ``h`` must be
+    its start value ``h_start`` (not set) or equal length / 2 within :data:`H_L_RTOL`.
+    Raises :class:`ParameterError` for a negative or non-finite ``length`` or a conflict.
+    """
+    if not math.isfinite(length) or length < 0.0:
+        raise rt.ParameterError(f"'L' must be finite and >= 0 (0 = use 'H'), got {length!r} m")
+    if length == 0.0:
+        return h
+    half = 0.5 * length
+    if h != h_start and not math.isclose(h, half, rel_tol=H_L_RTOL):
+        raise rt.ParameterError(f"'L' = {length!r} m conflicts with 'H' = {h!r} m: the gust length L "
+                                f"must be 2 H (L / 2 = {half!r} m); set only one of them")
+    return half
+
+
 def one_minus_cosine(s: float, gradient: float, u_ds: float, airspeed: float) -> tuple[float, float]:
     """Gust velocity U and its time rate dU/dt at penetration distance ``s`` (m)."""
     if s < 0.0 or s > 2.0 * gradient:
@@ -119,7 +147,11 @@ class GustGenerator(Fmi2Slave):
         par = Fmi2Causality.parameter
         out = Fmi2Causality.output
         self.add_real("H", 58.0, causality=par, unit="m",
-                      description="gust gradient H (half the gust length), 9..107 m unless allow_any_length")
+                      description="gust gradient H (half the gust length), 9..107 m unless allow_any_length; "
+                                  "replaced by L/2 when L > 0")
+        self.add_real("L", 0.0, causality=par, unit="m",
+                      description="gust length L = 2 H; 0 = use H, > 0 = use H = L/2 (H must then be left "
+                                  "unset or equal L/2)")
         self.add_real("Fg", 0.0, causality=par, unit="1",
                       description="flight-profile alleviation factor F_g; if <= 0 it is computed from MLW, MTOW, MZFW, Zmo")
         self.add_real("MLW", 190000.0, causality=par, unit="kg", description="maximum landing weight (mass)")
@@ -141,6 +173,8 @@ class GustGenerator(Fmi2Slave):
                           description=f"body x of gust station {i} relative to the CG (forward positive; station 1 most forward)")
         self.add_real("gust.U_ds", 0.0, causality=out, unit="m/s", depends_on=(),
                       description="design gust velocity used (TAS)")
+        self.add_real("gust.H", 0.0, causality=out, unit="m", depends_on=(),
+                      description="gust gradient used (H, or L/2 when L > 0)")
         self.w_names = rt.names("gust.w", n)
         self.w_dot_names = rt.names("gust.w_dot", n)
         self.v_names = rt.names("gust.v", n)
@@ -158,26 +192,35 @@ class GustGenerator(Fmi2Slave):
             self.add_real(self.v_dot_names[i], 0.0, causality=out, unit="m/s2", depends_on=(),
                           description=f"time rate of gust.v at station {i + 1}")
         self.finish_registration()
+        self.h_start = self.values["H"]  # after build-time start values: "H not set" reference
 
     # ----------------------------------------------------------------------------------------
-    def design_velocity(self) -> float:
-        """Design gust velocity (TAS, m/s) from the current parameters."""
+    def design_velocity(self, gradient: float) -> float:
+        """Design gust velocity (TAS, m/s) for gust gradient ``gradient`` (m) from the parameters."""
         v = self.values
         if v["amplitude"] != 0.0:
             return v["amplitude"]
         fg = v["Fg"] if v["Fg"] > 0.0 else flight_profile_alleviation(v["MLW"], v["MTOW"], v["MZFW"], v["Zmo"])
-        return design_gust_velocity_tas(v["H"], fg, v["altitude"])
+        return design_gust_velocity_tas(gradient, fg, v["altitude"])
+
+    def checked_gradient(self) -> float:
+        """Gust gradient from ``H`` and ``L`` (:func:`gust_gradient`), checked against its range."""
+        v = self.values
+        h = gust_gradient(v["H"], v["L"], self.h_start)
+        what = f"'H' = {h!r} m" if v["L"] == 0.0 else f"'H' = L/2 = {h!r} m (from 'L' = {v['L']!r} m)"
+        if h <= 0.0:
+            raise rt.ParameterError(f"{what} must be > 0")
+        if not v["allow_any_length"] and not (H_MIN <= h <= H_MAX):
+            raise rt.ParameterError(f"{what} outside the CS-25 range [{H_MIN}, {H_MAX}] m "
+                                    "(set allow_any_length to accept it)")
+        return h
 
     def check_parameters(self) -> None:
         v = self.values
         for name in ("H", "Fg", "MLW", "MTOW", "MZFW", "Zmo", "altitude", "airspeed", "amplitude",
                      "t_start", *self.station_names):
             rt.check_finite(name, v[name])
-        if v["H"] <= 0.0:
-            raise rt.ParameterError(f"'H' must be > 0, got {v['H']!r} m")
-        if not v["allow_any_length"] and not (H_MIN <= v["H"] <= H_MAX):
-            raise rt.ParameterError(f"'H' = {v['H']!r} m outside the CS-25 range [{H_MIN}, {H_MAX}] m "
-                                    "(set allow_any_length to accept it)")
+        self.h = self.checked_gradient()
         if v["airspeed"] <= 0.0:
             raise rt.ParameterError(f"'airspeed' must be > 0, got {v['airspeed']!r} m/s")
         if v["direction"] not in (1, 2):
@@ -191,7 +234,7 @@ class GustGenerator(Fmi2Slave):
                                         "(station 1 must be the most forward)")
         if v["amplitude"] == 0.0:
             try:
-                self.u_ds = self.design_velocity()
+                self.u_ds = self.design_velocity(self.h)
             except ValueError as exc:
                 raise rt.ParameterError(str(exc)) from None
         else:
@@ -206,11 +249,12 @@ class GustGenerator(Fmi2Slave):
     def evaluate(self, t: float) -> None:
         """Set every output to its value at time ``t``."""
         v = self.values
-        h, speed, u_ds = v["H"], v["airspeed"], self.u_ds
+        h, speed, u_ds = self.h, v["airspeed"], self.u_ds
         vertical = v["direction"] == 1
         x1 = v[self.station_names[0]]
         front = speed * (t - v["t_start"])  # distance travelled by the front past station 1
         v["gust.U_ds"] = u_ds
+        v["gust.H"] = h
         for i in range(self.n):
             s = front - (x1 - v[self.station_names[i]])
             u, du = one_minus_cosine(s, h, u_ds, speed)

@@ -15,8 +15,8 @@ median, 90th percentile, mean, min and max of the whole step ("total" = set + do
 of ``doStep`` alone, of the set/get part ("set_get" = set + get) and of set and get separately,
 plus the real-time factor (communication step / median total: > 1 is faster than real time).
 
-Cases: GustGenerator (8 stations, no inputs, 33 outputs) at dt = 0.01 s; FlightDynamics6DOF
-(6 inputs ``aero.F``/``aero.M``, 29 outputs) at dt = 0.01 s (2 internal RK4 steps of 5 ms) and
+Cases: GustGenerator (8 stations, no inputs, 34 outputs) at dt = 0.01 s; FlightDynamics6DOF
+(6 inputs ``aero.F``/``aero.M``, 35 outputs) at dt = 0.01 s (2 internal RK4 steps of 5 ms) and
 dt = 0.002 s (1 internal step). The flight-dynamics inputs are a small sinusoidal heave force
 and pitching moment (precomputed; their computation is not timed).
 

@@ -1,6 +1,7 @@
 """Shared fixtures: models are expensive to assemble, so each is built once per session."""
 import pytest
 
+from builder.build import BuildOptions, build
 from builder.fom import assemble
 from builder import verification
 
@@ -23,3 +24,11 @@ def wing32():
 @pytest.fixture(scope="session")
 def wing64():
     return verification.wing_2d(64)
+
+
+@pytest.fixture(scope="session")
+def coarse_build(tmp_path_factory):
+    """(OUT, summary) of `gustrom build --preset coarse` with short runs (3 s gusts, 6 s pitch case)."""
+    out = tmp_path_factory.mktemp("build") / "out"
+    summary = build(BuildOptions(preset="coarse", t_gust=3.0, t_initial=6.0), out)
+    return out, summary

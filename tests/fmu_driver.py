@@ -60,3 +60,100 @@ class Driver:
         with pytest.raises(FMICallException) as info:
             self.fmu.exitInitializationMode()
         return info.value
+
+
+# ---------------------------------------------------------------------------------------------
+# shared by the ROM FMU tests
+# ---------------------------------------------------------------------------------------------
+class Pool:
+    """Open FMU instances of a test module; every one is freed even when a test fails.
+
+    pythonfmu instances still alive at process exit (from several extracted copies of an FMU)
+    can corrupt the heap during interpreter shutdown.
+    """
+
+    def __init__(self) -> None:
+        self.open: list[Driver] = []
+
+    def open_fmu(self, unzipdir: Path, md) -> Driver:
+        drv = Driver(unzipdir, md)
+        self.open.append(drv)
+        return drv
+
+    def release(self, drv: Driver) -> None:
+        """fmi2FreeInstance (any state)."""
+        if drv in self.open:
+            self.open.remove(drv)
+            drv.fmu.freeInstance()
+
+    def close(self, drv: Driver) -> None:
+        """fmi2Terminate + fmi2FreeInstance."""
+        if drv in self.open:
+            self.open.remove(drv)
+            drv.close()
+
+    def free_all(self) -> None:
+        while self.open:
+            self.release(self.open[-1])
+
+    def tampered(self, unzipdir: Path, md, tmp_path: Path, resource: str, npz_bytes: bytes | None = None,
+                 sha: str | None = None) -> Driver:
+        """Instance of a copy of an extracted ROM FMU with a replaced resource and/or recorded checksum."""
+        import json
+        import shutil
+
+        copy = tmp_path / "fmu"
+        shutil.copytree(unzipdir, copy)
+        if npz_bytes is not None:
+            (copy / "resources" / resource).write_bytes(npz_bytes)
+        if sha is not None:
+            opts_path = copy / "resources" / "gustrom_options.json"
+            opts = json.loads(opts_path.read_text())
+            opts["rom_sha256"] = sha
+            opts_path.write_text(json.dumps(opts))
+        return self.open_fmu(copy, md)
+
+    def expect_init_error(self, drv: Driver, text: str) -> None:
+        """Initialisation fails with fmi2Error (not fmi2Fatal) and a logged message containing ``text``."""
+        with pytest.raises(FMICallException) as info:
+            drv.init()
+        assert info.value.status == 3
+        errors = [m for s, m in drv.messages if s == 3]
+        assert errors and text in errors[0], drv.messages
+        self.release(drv)
+
+
+def zoh_reference(a: np.ndarray, b_s: np.ndarray, c: np.ndarray, d: np.ndarray, u: np.ndarray,
+                  h: float) -> np.ndarray:
+    """y_n = C z_n + D u_n of dz/dt = A z + B_s u_s with inputs held on each step (SciPy expm)."""
+    import scipy.linalg as la
+
+    r, m = a.shape[0], b_s.shape[1]
+    big = np.zeros((r + m, r + m))
+    big[:r, :r], big[:r, r:] = a * h, b_s * h
+    e = la.expm(big)
+    phi, gam = e[:r, :r], e[:r, r:]
+    z = np.zeros(r)
+    zs = np.empty((len(u), r))
+    for n in range(len(u)):
+        zs[n] = z
+        z = phi @ z + gam @ u[n, :m]
+    return zs @ c.T + u @ d.T
+
+
+def run_held(drv: Driver, inputs: list[str], outputs: list[str], u: np.ndarray, h: float) -> np.ndarray:
+    """Set the inputs for t_n, read the outputs at t_n, step to t_n + h (inputs held over the step)."""
+    vr_in = [drv.vr[n] for n in inputs]
+    vr_out = [drv.vr[n] for n in outputs]
+    y = np.empty((len(u), len(outputs)))
+    for n in range(len(u)):
+        drv.fmu.setReal(vr_in, list(u[n]))
+        y[n] = drv.fmu.getReal(vr_out)
+        drv.fmu.doStep(n * h, h)
+    return y
+
+
+def max_rel_error(y: np.ndarray, ref: np.ndarray, cols=None) -> float:
+    """Largest over the columns of max |y − ref| / max |ref|."""
+    cols = range(ref.shape[1]) if cols is None else cols
+    return max(np.max(np.abs(y[:, k] - ref[:, k])) / np.max(np.abs(ref[:, k])) for k in cols)

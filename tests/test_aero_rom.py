@@ -24,27 +24,76 @@ def test_stable_and_apparent_mass_convention(coarse_fom, aero_rom):
     assert np.allclose(-aero_rom.added_mass @ nu_dot, coarse_fom.aero.D_adot @ (s @ nu_dot))
 
 
+def fom_motion_and_loads(f, n: int, dt: float, gust=None, w0=None):
+    """The FOM's motion inputs a (n+1, 6) and its loads without the apparent-mass term (n+1, 6)."""
+    a_hist, loads = [], []
+    zero = np.zeros(f.lattice.n_panels)
+
+    def gust_at(t):
+        return gust(t) if gust is not None else (zero, zero)
+
+    def forcing(t):
+        return f.gust_input("vertical", *gust_at(t))
+
+    def record(k, t, w, b):
+        a, a_dot = f.motion_inputs(w[f.n_fluid:], (f.apply(w) + b)[f.n_fluid:])
+        a_hist.append(a)
+        loads.append(f.aero.loads(w[:f.n_fluid], a, a_dot, "vertical", *gust_at(t)) - f.aero.D_adot @ a_dot)
+
+    trapezoidal(f.apply, f.shifted(2 / dt).solve, dt, np.zeros(f.n) if w0 is None else w0, forcing, n, record)
+    return np.array(a_hist), np.array(loads)
+
+
+def nrmse(y, ref, j):
+    return np.sqrt(np.mean((y[:, j] - ref[:, j]) ** 2)) / np.max(np.abs(ref[:, j]))
+
+
 def test_loads_under_the_foms_motion(coarse_fom, aero_rom):
     f, dt, n, H = coarse_fom, 0.002, 1200, 30.0
     amp = 1e-4 * f.speed
-    gust = fom_gust(f, H, amp)
-    a_hist, loads = [], []
-
-    def forcing(t):
-        u, du = gust(t)
-        return f.gust_input("vertical", u, du)
-
-    def record(k, t, w, b):
-        u, du = gust(t)
-        a, a_dot = f.motion_inputs(w[f.n_fluid:], (f.apply(w) + b)[f.n_fluid:])
-        a_hist.append(a)
-        loads.append(f.aero.loads(w[:f.n_fluid], a, a_dot, "vertical", u, du) - f.aero.D_adot @ a_dot)
-
-    trapezoidal(f.apply, f.shifted(2 / dt).solve, dt, np.zeros(f.n), forcing, n, record)
-    time = dt * np.arange(n + 1)
-    g, gd = station_gust(f, aero_rom, H, amp, time)
-    y = aero_rom.simulate(np.array(a_hist), g, gd, dt)
-    ref = np.array(loads)
+    a, ref = fom_motion_and_loads(f, n, dt, gust=fom_gust(f, H, amp))
+    g, gd = station_gust(f, aero_rom, H, amp, dt * np.arange(n + 1))
+    y = aero_rom.simulate(a, g, gd, dt)
     for j in (0, 2, 4):                                   # Fx, Fz, My (the symmetric gust's loads)
-        peak = np.max(np.abs(ref[:, j]))
-        assert np.sqrt(np.mean((y[:, j] - ref[:, j]) ** 2)) / peak < 1e-3
+        assert nrmse(y, ref, j) < 1e-3
+
+
+def test_loads_after_a_pitch_disturbance_under_the_foms_motion(coarse_fom, aero_rom):
+    """The motion-response POD modes: released from a pitch disturbance with the air at rest
+    (the build's initial case), the ROM follows the FOM's F_z and M_y within 5e-4 NRMSE over 3 s
+    (without those modes M_y is 4.5 % off)."""
+    f, dt, n = coarse_fom, 0.002, 1500
+    chi = np.zeros(6)
+    chi[4] = np.radians(0.01)
+    a, ref = fom_motion_and_loads(f, n, dt, w0=f.rigid_displacement_state(chi))
+    zero = np.zeros((n + 1, aero_rom.B.shape[1]))
+    y = aero_rom.simulate(a, zero, zero, dt)
+    assert nrmse(y, ref, 2) < 5e-4 and nrmse(y, ref, 4) < 5e-4
+
+
+def test_lift_and_moment_coefficients_match_the_steady_solver(coarse_fom, aero_rom):
+    """Steady gain of ΔC_L, ΔC_m for an angle-of-attack change against the steady (long-wake) solver.
+
+    A pitch of the relative wind by Δα (body axes) is ΔV = U (sin α₀, 0, −cos α₀) Δα; the ROM's
+    steady-state outputs D_a a − C A⁻¹ B_a a must give C_Lα and C_mα (about the moment
+    reference point) of the steady solver within 1.5 % (finite unsteady wake against the
+    steady solver's long ring, coarse lattice).
+    """
+    from builder.trim import steady_derivatives
+    from builder.verification import steady_solver
+
+    f, r = coarse_fom, aero_rom
+    a0 = f.trim.steady.alpha
+    a = np.zeros(6)
+    a[:3] = f.speed * np.array([np.sin(a0), 0.0, -np.cos(a0)])
+    y = r.D_motion @ a - r.C @ np.linalg.solve(r.A, r.B_motion @ a)
+    ac = f.aircraft
+    deriv = steady_derivatives(steady_solver(ac), a0, f.trim.steady.tail_incidence, ac.reference.c_ref)
+    assert y[6] == pytest.approx(deriv.CL_alpha, rel=0.015)
+    # C_m about the moment reference point from the steady solver's C_mα about the CG
+    q_s = 0.5 * f.rho * f.speed**2 * ac.reference.S_ref
+    arm = f.moment_point_body()
+    cm_ref = deriv.Cm_alpha - (arm[2] * y[0] - arm[0] * y[2]) / (q_s * ac.reference.c_ref)
+    assert y[7] == pytest.approx(cm_ref, rel=0.015)
+    # the generalised forces are the mass-normalised modal components of the same loads
+    assert np.allclose(y[8:], f.rigid.T.T @ f.R6 @ y[:6], rtol=1e-12, atol=1e-12 * np.abs(y[8:]).max())

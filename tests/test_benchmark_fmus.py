@@ -22,8 +22,8 @@ def test_cases_and_metadata(result) -> None:
                                                        ("flight_dynamics", 0.002)]
     assert [c["model_identifier"] for c in cases] == ["GustGenerator", "FlightDynamics6DOF", "FlightDynamics6DOF"]
     gust, fd10, fd2 = cases
-    assert (gust["n_inputs"], gust["n_outputs"]) == (0, 4 * bf.GUST_STATIONS + 1)
-    assert (fd10["n_inputs"], fd10["n_outputs"]) == (6, 29)
+    assert (gust["n_inputs"], gust["n_outputs"]) == (0, 4 * bf.GUST_STATIONS + 2)
+    assert (fd10["n_inputs"], fd10["n_outputs"]) == (6, 35)
     assert fd10["internal_steps_per_doStep"] == 2 and fd2["internal_steps_per_doStep"] == 1
     for c in cases:
         assert c["steps"] == STEPS and c["warmup"] == WARMUP

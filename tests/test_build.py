@@ -7,10 +7,8 @@ from builder.build import BuildError, BuildOptions, build
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("build") / "out"
-    summary = build(BuildOptions(preset="coarse", t_gust=3.0, t_initial=6.0), out)
-    return out, summary
+def built(coarse_build):
+    return coarse_build
 
 
 def test_layout_and_summary(built):

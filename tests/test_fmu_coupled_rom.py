@@ -3,8 +3,6 @@ reproducibility, co-simulation with GustGenerator in one process, damaged resour
 from __future__ import annotations
 
 import hashlib
-import json
-import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -14,7 +12,7 @@ import pytest
 import scipy.linalg as la
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from fmu_driver import Driver
+from fmu_driver import Driver, Pool, max_rel_error, run_held, zoh_reference
 
 from builder.fmu_export import FmuExportError, build_coupled_rom, build_gust_generator
 from builder.gust_stations import gust_stations
@@ -35,41 +33,18 @@ NY = len(ROM_OUTPUTS)  # 27
 LONGITUDINAL = ["motion.x", "motion.z", "motion.theta", "motion.x_dot", "motion.z_dot", "motion.theta_dot",
                 "loads.F[1]", "loads.F[3]", "loads.M[2]", "CL", "Cm", "load_factor"]
 
-# Every instance is freed even when a test fails: pythonfmu instances still alive at process exit
-# (from several extracted copies of an FMU) can corrupt the heap during interpreter shutdown.
-_OPEN: list[Driver] = []
-
-
-def open_fmu(unzipdir: Path, md) -> Driver:
-    drv = Driver(unzipdir, md)
-    _OPEN.append(drv)
-    return drv
-
-
-def release(drv: Driver) -> None:
-    """fmi2FreeInstance (any state)."""
-    if drv in _OPEN:
-        _OPEN.remove(drv)
-        drv.fmu.freeInstance()
-
-
-def close(drv: Driver) -> None:
-    """fmi2Terminate + fmi2FreeInstance."""
-    if drv in _OPEN:
-        _OPEN.remove(drv)
-        drv.close()
+POOL = Pool()
 
 
 @pytest.fixture(autouse=True)
 def _free_instances():
     yield
-    while _OPEN:
-        release(_OPEN[-1])
+    POOL.free_all()
 
 
 def save_rom_npz(path: Path, m: dict) -> Path:
     """Write a ROM npz with the keys of builder.build._save_rom."""
-    np.savez(path, A=m["A"], B=m["B"], B_rate=m["B_rate"], C=m["C"], D=m["D"], D_rate=m["D_rate"],
+    np.savez(path, A=m["A"], B=m["B"], B_rate=m["B_rate"], C=m["C"], D=m["D"], D_rate=m["D_rate"], Z0=m["Z0"],
              station_x=m["station_x"], output_names=np.array(m["output_names"]), labels=np.array(m["labels"]),
              direction=np.array(m["direction"]), variant=np.array(m["variant"]))
     return path
@@ -84,38 +59,21 @@ def small_rom(seed: int = 3) -> dict:
     d[:12] = 0.0
     d_rate[:12] = 0.0
     return {"A": a, "B": rng.standard_normal((R, NG)), "B_rate": 0.1 * rng.standard_normal((R, NG)),
-            "C": rng.standard_normal((NY, R)), "D": d, "D_rate": d_rate,
+            "C": rng.standard_normal((NY, R)), "D": d, "D_rate": d_rate, "Z0": rng.standard_normal((R, 6)),
             "station_x": np.array([12.0, 3.5, -6.0, -25.0]), "output_names": ROM_OUTPUTS,
             "labels": [f"mode {i}" for i in range(R)], "direction": "vertical", "variant": "combined"}
 
 
-def zoh_reference(m: dict, g: np.ndarray, g_dot: np.ndarray, h: float) -> np.ndarray:
+def zoh(m: dict, g: np.ndarray, g_dot: np.ndarray, h: float) -> np.ndarray:
     """In-process ZOH reference (scipy expm): y_n = C z_n + D g_n + D' g_dot_n, inputs held on each step."""
-    r, ng = m["A"].shape[0], m["B"].shape[1]
-    big = np.zeros((r + 2 * ng, r + 2 * ng))
-    big[:r, :r] = m["A"] * h
-    big[:r, r:] = np.hstack([m["B"], m["B_rate"]]) * h
-    e = la.expm(big)
-    phi, gam = e[:r, :r], e[:r, r:]
-    v = np.hstack([g, g_dot])
-    z = np.zeros(r)
-    zs = np.empty((len(v), r))
-    for n in range(len(v)):
-        zs[n] = z
-        z = phi @ z + gam @ v[n]
-    return zs @ m["C"].T + g @ m["D"].T + g_dot @ m["D_rate"].T
+    return zoh_reference(m["A"], np.hstack([m["B"], m["B_rate"]]), m["C"], np.hstack([m["D"], m["D_rate"]]),
+                         np.hstack([g, g_dot]), h)
 
 
 def run_fmu(drv: Driver, g: np.ndarray, g_dot: np.ndarray, h: float, ng: int) -> np.ndarray:
     """Set the inputs for t_n, read the outputs at t_n, step to t_n + h (inputs held over the step)."""
-    vr_in = [drv.vr[f"gust.w[{i}]"] for i in range(1, ng + 1)] + [drv.vr[f"gust.w_dot[{i}]"] for i in range(1, ng + 1)]
-    vr_out = [drv.vr[n] for n in FMU_OUTPUTS]
-    y = np.empty((len(g), NY))
-    for n in range(len(g)):
-        drv.fmu.setReal(vr_in, list(g[n]) + list(g_dot[n]))
-        y[n] = drv.fmu.getReal(vr_out)
-        drv.fmu.doStep(n * h, h)
-    return y
+    names = [f"gust.w[{i}]" for i in range(1, ng + 1)] + [f"gust.w_dot[{i}]" for i in range(1, ng + 1)]
+    return run_held(drv, names, FMU_OUTPUTS, np.hstack([g, g_dot]), h)
 
 
 def one_minus_cos(t: np.ndarray, x: np.ndarray, gradient: float, amp: float, speed: float, t0: float):
@@ -128,8 +86,7 @@ def one_minus_cos(t: np.ndarray, x: np.ndarray, gradient: float, amp: float, spe
 
 
 def rel_error(y: np.ndarray, ref: np.ndarray, cols=None) -> float:
-    cols = range(ref.shape[1]) if cols is None else [FMU_OUTPUTS.index(c) for c in cols]
-    return max(np.max(np.abs(y[:, k] - ref[:, k])) / np.max(np.abs(ref[:, k])) for k in cols)
+    return max_rel_error(y, ref, None if cols is None else [FMU_OUTPUTS.index(c) for c in cols])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -153,37 +110,18 @@ def real(coarse_fom, tmp_path_factory):
     rom = build_rom(coarse_fom, "combined", idn, pod_basis, n, st)
     d = tmp_path_factory.mktemp("coupled_real")
     m = {"A": rom.A, "B": rom.B, "B_rate": rom.B_rate, "C": rom.C, "D": rom.D, "D_rate": rom.D_rate,
-         "station_x": rom.station_x, "output_names": rom.output_names, "labels": rom.labels,
+         "Z0": rom.initial_state(coarse_fom.rigid_displacement_state(np.eye(6))), "station_x": rom.station_x, "output_names": rom.output_names, "labels": rom.labels,
          "direction": rom.direction, "variant": rom.variant}
     npz = save_rom_npz(d / "rom_combined.npz", m)
     fmu = build_coupled_rom(d / "out", npz)
     unz = d / "unzipped"
     fmpy.extract(str(fmu), str(unz))
-    return rom, m, fmu, unz, fmpy.read_model_description(str(fmu)), coarse_fom.speed
+    return rom, m, fmu, unz, fmpy.read_model_description(str(fmu)), coarse_fom
 
 
 def tamper(small, tmp_path: Path, npz_bytes: bytes | None = None, sha: str | None = None) -> Driver:
     """Instance of an extracted copy of the small FMU with a replaced resource and/or checksum."""
-    _, _, _, unz, md = small
-    copy = tmp_path / "fmu"
-    shutil.copytree(unz, copy)
-    if npz_bytes is not None:
-        (copy / "resources" / rr.RESOURCE_NAME).write_bytes(npz_bytes)
-    if sha is not None:
-        opts_path = copy / "resources" / "gustrom_options.json"
-        opts = json.loads(opts_path.read_text())
-        opts["rom_sha256"] = sha
-        opts_path.write_text(json.dumps(opts))
-    return open_fmu(copy, md)
-
-
-def expect_init_error(drv: Driver, text: str) -> None:
-    with pytest.raises(FMICallException) as info:
-        drv.init()
-    assert info.value.status == 3  # fmi2Error, not fmi2Fatal
-    errors = [m for s, m in drv.messages if s == 3]
-    assert errors and text in errors[0], drv.messages
-    release(drv)
+    return POOL.tampered(small[3], small[4], tmp_path, rr.RESOURCE_NAME, npz_bytes, sha)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -238,12 +176,12 @@ def zip_entry(fmu: Path, name: str) -> bytes:
 
 def test_station_positions_and_start_outputs(small) -> None:
     m, _, _, unz, md = small
-    drv = open_fmu(unz, md)
+    drv = POOL.open_fmu(unz, md)
     drv.init({"gust.w[2]": -1.5, "gust.w_dot[3]": 0.25})
     np.testing.assert_array_equal(drv.get([f"station.x[{i}]" for i in range(1, NG + 1)]), m["station_x"])
     g, gd = np.array([0.0, -1.5, 0.0, 0.0]), np.array([0.0, 0.0, 0.25, 0.0])
     np.testing.assert_allclose(drv.get(FMU_OUTPUTS), m["D"] @ g + m["D_rate"] @ gd, rtol=1e-14, atol=1e-14)
-    close(drv)
+    POOL.close(drv)
 
 
 def test_reproducible_bytes_and_canonical_resource(small, tmp_path) -> None:
@@ -262,17 +200,17 @@ def test_zoh_matches_expm_reference_to_1e9(small) -> None:
     rng = np.random.default_rng(7)
     h, n = 0.02, 250
     g, gd = rng.standard_normal((n, NG)), rng.standard_normal((n, NG))
-    drv = open_fmu(unz, md)
+    drv = POOL.open_fmu(unz, md)
     drv.init()
     y = run_fmu(drv, g, gd, h, NG)
-    close(drv)
-    ref = zoh_reference(m, g, gd, h)
+    POOL.close(drv)
+    ref = zoh(m, g, gd, h)
     assert rel_error(y, ref) < 1e-9
 
 
 def test_variable_step_sizes_are_exact(small) -> None:
     m, _, _, unz, md = small
-    drv = open_fmu(unz, md)
+    drv = POOL.open_fmu(unz, md)
     drv.init()
     steps = [0.01, 0.03, 0.01, 0.2, 0.03] * 8
     vr_in = [drv.vr[f"gust.w[{i}]"] for i in range(1, NG + 1)] + [drv.vr[f"gust.w_dot[{i}]"] for i in range(1, NG + 1)]
@@ -290,12 +228,12 @@ def test_variable_step_sizes_are_exact(small) -> None:
         z = e[:R, :R] @ z + e[:R, R:] @ v
         expected = m["C"] @ z + m["D"] @ v[:NG] + m["D_rate"] @ v[NG:]
         np.testing.assert_allclose(drv.get(FMU_OUTPUTS), expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
-    close(drv)
+    POOL.close(drv)
 
 
 def test_outputs_have_direct_feedthrough(small) -> None:
     m, _, _, unz, md = small
-    drv = open_fmu(unz, md)
+    drv = POOL.open_fmu(unz, md)
     drv.init()
     drv.set("gust.w[1]", 2.0)
     drv.fmu.doStep(0.0, 0.1)
@@ -303,38 +241,68 @@ def test_outputs_have_direct_feedthrough(small) -> None:
     drv.set("gust.w[1]", 0.0)  # new input without a step: only the D g part changes
     y2 = drv.get(FMU_OUTPUTS)
     np.testing.assert_allclose(y1 - y2, 2.0 * m["D"][:, 0], rtol=1e-12, atol=1e-12)
-    close(drv)
+    POOL.close(drv)
 
 
-def test_real_rom_zoh_reference_and_validation(real) -> None:
-    rom, m, fmu, unz, md, speed = real
+def test_real_rom_matches_the_in_process_rom_to_1e9(real) -> None:
+    """fmpy run of the real ROM against ReducedModel.simulate(hold="zero") with the same held inputs."""
+    rom, m, fmu, unz, md, fom = real
     assert validate_fmu(str(fmu)) == []
     ng = rom.B.shape[1]
     assert sum(1 for v in md.modelVariables if v.causality == "input") == 2 * ng
     h, n = 0.004, 150
     t = h * np.arange(n)
-    g, gd = one_minus_cos(t, rom.station_x, 30.0, 10.0, speed, 0.0)
-    drv = open_fmu(unz, md)
+    g, gd = one_minus_cos(t, rom.station_x, 30.0, 10.0, fom.speed, 0.0)
+    drv = POOL.open_fmu(unz, md)
     drv.init()
     y = run_fmu(drv, g, gd, h, ng)
-    close(drv)
-    ref = zoh_reference(m, g, gd, h)
-    assert rel_error(y, ref, LONGITUDINAL) < 1e-9
+    POOL.close(drv)
+    assert rel_error(y, rom.simulate(g, gd, h, hold="zero"), LONGITUDINAL) < 1e-9
+    assert rel_error(y, zoh(m, g, gd, h), LONGITUDINAL) < 1e-9
     assert np.max(np.abs(y[:, FMU_OUTPUTS.index("load_factor")])) > 1e-3  # a real response
 
 
+def test_initial_disturbance_parameters_match_the_in_process_rom(real) -> None:
+    """initial.theta = 1e-4 rad: the free response equals ReducedModel.simulate from initial_state(w0)."""
+    rom, _, _, unz, md, fom = real
+    ng = rom.B.shape[1]
+    h, n = 0.01, 300
+    chi = np.zeros(6)
+    chi[4] = 1e-4
+    zero = np.zeros((n, ng))
+    drv = POOL.open_fmu(unz, md)
+    drv.init({"initial.theta": chi[4]})
+    y = run_fmu(drv, zero, zero, h, ng)
+    POOL.close(drv)
+    ref = rom.simulate(zero, zero, h, z0=rom.initial_state(fom.rigid_displacement_state(chi)), hold="zero")
+    # the oblique projection of a rigid displacement with the air at rest is not exact (the modes'
+    # fluid parts are not at rest); the build compares the initial case from t = 1 s on
+    assert abs(y[0, FMU_OUTPUTS.index("motion.theta")] - 1e-4) < 0.03e-4
+    assert rel_error(y, ref, LONGITUDINAL) < 1e-9
+
+
+def test_non_finite_initial_parameter_gives_fmi2error(small) -> None:
+    _, _, _, unz, md = small
+    drv = POOL.open_fmu(unz, md)
+    err = drv.rejected_start_values({"initial.phi": float("nan")})
+    assert err.status == 3
+    assert any("'initial.phi'" in msg for s, msg in drv.messages if s == 3)
+    POOL.release(drv)
+
+
 def test_real_rom_converges_linearly_to_first_order_hold(real) -> None:
-    rom, _, _, unz, md, speed = real
+    rom, _, _, unz, md, fom = real
+    speed = fom.speed
     ng = rom.B.shape[1]
     t_end, errors = 0.6, []
     hs = (4e-3, 2e-3, 1e-3)
     for h in hs:
         t = h * np.arange(int(round(t_end / h)) + 1)
         g, gd = one_minus_cos(t, rom.station_x, 60.0, 10.0, speed, 0.0)
-        drv = open_fmu(unz, md)
+        drv = POOL.open_fmu(unz, md)
         drv.init()
         y = run_fmu(drv, g, gd, h, ng)
-        close(drv)
+        POOL.close(drv)
         foh = rom.simulate(g, gd, h)  # ReducedModel: exact first-order hold
         errors.append(rel_error(y, foh, LONGITUDINAL))
     ratios = [errors[i] / errors[i + 1] for i in range(len(hs) - 1)]
@@ -351,11 +319,11 @@ def test_one_process_with_gust_generator_instances_independent(small, tmp_path) 
     mods = {p.name for p in (gust_dir / "resources").glob("*.py")} & {p.name for p in (unz / "resources").glob("*.py")}
     assert not mods  # no shared module names
     speed, gradient, amp, h, n = 250.0, 20.0, 8.0, 0.005, 80
-    gen = open_fmu(gust_dir, gmd)
+    gen = POOL.open_fmu(gust_dir, gmd)
     start = {"amplitude": amp, "H": gradient, "airspeed": speed, "t_start": 0.0}
     start.update({f"station.x[{i + 1}]": x for i, x in enumerate(m["station_x"])})
     gen.init(start)
-    rom_a, rom_b = open_fmu(unz, md), open_fmu(unz, md)
+    rom_a, rom_b = POOL.open_fmu(unz, md), POOL.open_fmu(unz, md)
     rom_a.init()
     rom_b.init()
     names_w = [f"gust.w[{i}]" for i in range(1, NG + 1)] + [f"gust.w_dot[{i}]" for i in range(1, NG + 1)]
@@ -369,12 +337,12 @@ def test_one_process_with_gust_generator_instances_independent(small, tmp_path) 
         for drv in (gen, rom_a, rom_b):
             drv.fmu.doStep(k * h, h)
     g, gd = one_minus_cos(h * np.arange(n), m["station_x"], gradient, amp, speed, 0.0)
-    ref = zoh_reference(m, g, gd, h)
+    ref = zoh(m, g, gd, h)
     assert np.abs(g).max() > 0.9 * amp
     assert rel_error(ya, ref) < 1e-9
     assert rel_error(yb, -0.5 * ref) < 1e-9
     for drv in (gen, rom_a, rom_b):
-        close(drv)
+        POOL.close(drv)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -383,15 +351,15 @@ def test_flipped_bytes_in_resource_give_fmi2error_host_survives(small, tmp_path)
     data = bytearray((unz / "resources" / rr.RESOURCE_NAME).read_bytes())
     for k in range(200, 210):
         data[k] ^= 0xFF
-    expect_init_error(tamper(small, tmp_path, npz_bytes=bytes(data)), "SHA-256")
-    good = open_fmu(unz, md)  # the host carries on
+    POOL.expect_init_error(tamper(small, tmp_path, npz_bytes=bytes(data)), "SHA-256")
+    good = POOL.open_fmu(unz, md)  # the host carries on
     good.init()
     good.fmu.doStep(0.0, 0.01)
-    close(good)
+    POOL.close(good)
 
 
 def test_wrong_checksum_gives_fmi2error(small, tmp_path) -> None:
-    expect_init_error(tamper(small, tmp_path, sha="0" * 64), "SHA-256")
+    POOL.expect_init_error(tamper(small, tmp_path, sha="0" * 64), "SHA-256")
 
 
 def _variant(small, **changes) -> bytes:
@@ -414,14 +382,14 @@ def _variant(small, **changes) -> bytes:
 ])
 def test_inconsistent_resource_with_valid_checksum_gives_fmi2error(small, tmp_path, changes, text) -> None:
     data = _variant(small, **changes)
-    expect_init_error(tamper(small, tmp_path, npz_bytes=data, sha=hashlib.sha256(data).hexdigest()), text)
+    POOL.expect_init_error(tamper(small, tmp_path, npz_bytes=data, sha=hashlib.sha256(data).hexdigest()), text)
 
 
 def test_station_count_mismatch_gives_fmi2error(small, tmp_path) -> None:
     m = small[0]
     data = _variant(small, station_x=np.array([12.0, 3.5, -6.0]), B=m["B"][:, :3], B_rate=m["B_rate"][:, :3],
                     D=m["D"][:, :3], D_rate=m["D_rate"][:, :3])
-    expect_init_error(tamper(small, tmp_path, npz_bytes=data, sha=hashlib.sha256(data).hexdigest()), "gust stations")
+    POOL.expect_init_error(tamper(small, tmp_path, npz_bytes=data, sha=hashlib.sha256(data).hexdigest()), "gust stations")
 
 
 def test_builder_rejects_bad_npz(small, tmp_path) -> None:
@@ -437,7 +405,7 @@ def test_builder_rejects_bad_npz(small, tmp_path) -> None:
 
 def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
     m, _, _, unz, md = small
-    drv = open_fmu(unz, md)
+    drv = POOL.open_fmu(unz, md)
     drv.init()
     drv.set("gust.w[1]", 1.0)
     for k in range(5):
@@ -457,15 +425,15 @@ def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
     g = np.zeros((20, NG))
     g[:, 1] = 1.0
     y = run_fmu(drv, g, np.zeros_like(g), 0.01, NG)
-    assert rel_error(y, zoh_reference(m, g, np.zeros_like(g), 0.01)) < 1e-9  # a fresh run
-    close(drv)
+    assert rel_error(y, zoh(m, g, np.zeros_like(g), 0.01)) < 1e-9  # a fresh run
+    POOL.close(drv)
 
 
 def test_nan_input_at_initialisation_gives_fmi2error(small) -> None:
     _, _, _, unz, md = small
-    drv = open_fmu(unz, md)
+    drv = POOL.open_fmu(unz, md)
     with pytest.raises(FMICallException) as info:
         drv.init({"gust.w[4]": float("inf")})
     assert info.value.status == 3
     assert any("'gust.w[4]'" in msg for s, msg in drv.messages if s == 3)
-    release(drv)
+    POOL.release(drv)

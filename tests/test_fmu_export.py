@@ -60,7 +60,13 @@ def test_model_description_content(fmus, key) -> None:
     structure = root.find("ModelStructure")
     out_nodes = structure.find("Outputs")
     assert [int(u.get("index")) for u in out_nodes] == outputs
-    assert all(u.get("dependencies") == "" for u in out_nodes)  # no direct feedthrough
+    index = {v.get("name"): str(i + 1) for i, v in enumerate(variables)}
+    name_of = {i: n for n, i in index.items()}
+    aero_inputs = sorted(index[n] for n in index if n.startswith(("aero.F[", "aero.M[")))
+    for u in out_nodes:   # only the 6-DOF block's acceleration outputs have direct feedthrough
+        name = name_of[u.get("index")]
+        direct = key == "fd" and name.startswith(("loads.", "motion.dV_dot", "motion.omega_dot", "load_factor"))
+        assert sorted(u.get("dependencies").split()) == (aero_inputs if direct else []), name
     assert [int(u.get("index")) for u in structure.find("InitialUnknowns")] == outputs
     md = fmpy.read_model_description(str(fmus[key]))
     assert all(v.unit for v in md.modelVariables if v.type == "Real")

@@ -14,7 +14,7 @@ from builder.fmu_export import build_flight_dynamics
 from fmus import flight_dynamics as fd
 
 M, G, A0, T, U0 = 220000.0, 9.80665, 0.03, 1.2e5, 0.85 * 299.5
-IYY = 3.42e7
+IXX, IYY, IZZ, IXZ = 1.88e7, 3.42e7, 5.13e7, 9.9e5
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +35,44 @@ def vec(base: str, n: int = 3) -> list[str]:
 
 HOVER = {"U0": 0.0, "thrust": 0.0, "alpha0": 0.0, "trim.F[1]": 0.0, "trim.F[2]": 0.0, "trim.F[3]": -M * G}
 """Gravity balanced by a body-fixed trim force, no airspeed, no thrust: level attitude at rest."""
+
+ADDED = {"added_mass[1,1]": 3.0e4, "added_mass[2,2]": 4.0e4, "added_mass[3,3]": 6.0e4,
+         "added_mass[4,4]": 1.0e6, "added_mass[5,5]": 4.0e6, "added_mass[6,6]": 2.0e6,
+         "added_mass[1,3]": 2.0e3, "added_mass[3,1]": 2.0e3, "added_mass[3,5]": -1.5e5,
+         "added_mass[5,3]": -1.5e5, "added_mass[2,4]": 1.0e4, "added_mass[4,2]": 1.0e4}
+"""A symmetric positive definite apparent-mass matrix coupling heave, surge and pitch."""
+
+
+def added_mass_matrix(entries: dict) -> np.ndarray:
+    a = np.zeros((6, 6))
+    for name, value in entries.items():
+        i, j = (int(k) for k in name[len("added_mass["):-1].split(","))
+        a[i - 1, j - 1] = value
+    return a
+
+
+def euler_dcm(phi: float, theta: float, psi: float) -> np.ndarray:
+    """R_eb = Rz(psi) Ry(theta) Rx(phi) of 3-2-1 Euler angles, independent of the FMU code."""
+    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                              math.cos(psi), math.sin(psi))
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cf, -sf], [0.0, sf, cf]])
+    ry = np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
+    rz = np.array([[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]])
+    return rz @ ry @ rx
+
+
+def expected_loads(euler: np.ndarray, nu: np.ndarray, omega: np.ndarray, aero: np.ndarray,
+                   added: np.ndarray) -> np.ndarray:
+    """aero - M_add nu_dot with nu_dot = (M_rb + M_add)^-1 rhs of the default aircraft at this state."""
+    j = np.array([[IXX, 0.0, -IXZ], [0.0, IYY, 0.0], [-IXZ, 0.0, IZZ]])
+    m_rb = np.zeros((6, 6))
+    m_rb[:3, :3], m_rb[3:, 3:] = M * np.eye(3), j
+    trim_f = np.array([-T * math.cos(A0) + M * G * math.sin(A0), 0.0, -T * math.sin(A0) - M * G * math.cos(A0)])
+    psi = euler[2]
+    gravity_thrust = euler_dcm(*euler).T @ np.array([T * math.cos(psi), T * math.sin(psi), M * G])
+    rhs = np.concatenate([trim_f + aero[:3] + gravity_thrust - np.cross(omega, M * nu),
+                          aero[3:] - np.cross(omega, j @ omega)])
+    return aero - added @ np.linalg.solve(m_rb + added, rhs)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -107,6 +145,86 @@ def test_constant_vertical_force_with_added_mass(unzipped) -> None:
     drv.close()
 
 
+@pytest.mark.parametrize("added", [{}, ADDED])
+def test_loads_zero_in_trimmed_flight(fd_fmu, added) -> None:
+    out = vec("loads.F") + vec("loads.M")
+    res = fmpy.simulate_fmu(str(fd_fmu), stop_time=20.0, step_size=0.05, output_interval=0.05,
+                            start_values=added, output=out)
+    for name in out:
+        assert abs(res[name][0]) < 1e-9  # N or N.m, against a weight of 2.2e6 N
+        assert np.max(np.abs(res[name])) < 1e-6
+    if not added:
+        assert all(res[name][0] == 0.0 for name in out)
+
+
+def test_loads_include_apparent_mass(unzipped) -> None:
+    """loads = aero - M_add nu_dot with nu_dot solved independently, at t = 0 and after 1 s."""
+    d, md = unzipped
+    drv = Driver(d, md)
+    force = -5.0e5
+    drv.init(dict(ADDED, **{"aero.F[3]": force}))
+    aero = np.array([0.0, 0.0, force, 0.0, 0.0, 0.0])
+    added = added_mass_matrix(ADDED)
+    names = vec("loads.F") + vec("loads.M")
+    dt = 0.02
+    for k in range(51):
+        if k in (0, 50):
+            state = [drv.get(vec(base)) for base in ("euler", "velocity", "rates")]
+            expected = expected_loads(*state, aero, added)
+            got = drv.get(names)
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.max(np.abs(expected)))
+            assert got[2] == pytest.approx(expected[2], rel=1e-12)
+            assert abs(got[2] - force) > 1e3  # the apparent-mass part is not negligible
+        if k < 50:
+            drv.fmu.doStep(k * dt, dt)
+    assert np.max(np.abs(drv.get(vec("rates")))) > 1e-4  # A35 coupling made it pitch: omega x terms count
+    drv.close()
+
+
+def test_acceleration_outputs_have_feedthrough_from_the_loads(unzipped) -> None:
+    """loads, load_factor, motion.*_dot follow a newly set aero input without a step (declared in ModelStructure)."""
+    d, md = unzipped
+    deps = {u.variable.name: sorted(x.name for x in u.dependencies) for u in md.outputs}
+    aero_inputs = sorted(vec("aero.F") + vec("aero.M"))
+    for name in vec("loads.F") + vec("loads.M") + vec("motion.dV_dot") + vec("motion.omega_dot") + ["load_factor"]:
+        assert deps[name] == aero_inputs
+    for name in vec("position") + vec("euler") + vec("motion.dV") + vec("motion.omega"):
+        assert deps[name] == []
+    drv = Driver(d, md)
+    drv.init(ADDED)
+    drv.fmu.doStep(0.0, 0.01)
+    before = drv.get(vec("loads.F") + vec("euler"))
+    drv.set("aero.F[3]", -2.0e5)
+    after = drv.get(vec("loads.F") + vec("euler"))
+    state = [drv.get(vec(base)) for base in ("euler", "velocity", "rates")]
+    expected = expected_loads(*state, np.array([0.0, 0.0, -2.0e5, 0.0, 0.0, 0.0]), added_mass_matrix(ADDED))
+    assert after[2] == pytest.approx(expected[2], rel=1e-12)
+    assert abs(after[2] - before[2]) > 1e5
+    np.testing.assert_array_equal(after[3:], before[3:])  # the state did not move
+    drv.close()
+
+
+@pytest.mark.parametrize("delta", [(0.0, 1.0e-3, 0.0), (0.02, 1.0e-3, -0.01)])
+def test_initial_attitude_perturbation_keeps_earth_velocity(unzipped, delta) -> None:
+    d, md = unzipped
+    drv = Driver(d, md)
+    drv.init({f"delta_euler0[{i + 1}]": x for i, x in enumerate(delta)})
+    euler = drv.get(vec("euler"))
+    nu = drv.get(vec("velocity"))
+    np.testing.assert_allclose(euler, [delta[0], A0 + delta[1], delta[2]], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(euler_dcm(*euler) @ nu, [U0, 0.0, 0.0], rtol=0, atol=1e-12 * U0)
+    np.testing.assert_allclose(nu, euler_dcm(*euler).T @ [U0, 0.0, 0.0], rtol=0, atol=1e-12 * U0)
+    nu0 = np.array([U0 * math.cos(A0), 0.0, U0 * math.sin(A0)])
+    dv = drv.get(vec("motion.dV"))
+    np.testing.assert_allclose(dv, -(nu - nu0), rtol=0, atol=1e-12 * U0)  # V_rel - V_rel0 = -(nu_t - nu_t0)
+    if delta[0] == delta[2] == 0.0:  # a pure pitch perturbation is a pure angle-of-attack change
+        assert math.atan2(nu[2], nu[0]) == pytest.approx(A0 + delta[1], rel=1e-12)
+        assert dv[2] == pytest.approx(-U0 * (math.sin(A0 + delta[1]) - math.sin(A0)), rel=1e-9)
+        assert dv[1] == 0.0
+    np.testing.assert_array_equal(drv.get(vec("rates")), 0.0)
+    drv.close()
+
+
 def test_quaternion_norm_held_over_long_run(fd_fmu) -> None:
     n = 3000
     t = np.linspace(0.0, 300.0, n)
@@ -135,6 +253,9 @@ BAD = [
     ({"alpha0": 2.0}, "'alpha0'"),
     ({"added_mass[2,2]": -3.0e5}, "'added_mass'"),
     ({"trim.M[2]": float("nan")}, "'trim.M[2]'"),
+    ({"delta_euler0[1]": float("nan")}, "'delta_euler0[1]'"),
+    ({"delta_euler0[3]": float("inf")}, "'delta_euler0[3]'"),
+    ({"delta_euler0[2]": 1.55}, "'delta_euler0[2]'"),  # alpha0 + 1.55 > pi/2
 ]
 
 

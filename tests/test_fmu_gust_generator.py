@@ -146,6 +146,9 @@ BAD = [
     ({"H": float("nan")}, "'H'"),
     ({"station.x[4]": 50.0}, "'station.x[4]'"),
     ({"Fg": 0.0, "MLW": 300000.0}, "'MLW'"),
+    ({"L": -1.0}, "'L'"),
+    ({"L": float("nan")}, "'L'"),
+    ({"L": 230.0}, "'L'"),  # H = L/2 = 115 m is outside 9..107 m
 ]
 
 
@@ -165,6 +168,51 @@ def test_bad_parameters_give_fmi2error_naming_the_variable(unzipped, start, name
     drv.fmu.freeInstance()
 
 
+STATION_OUTPUTS = [f"gust.{c}[{i}]" for c in ("w", "w_dot", "v", "v_dot") for i in range(1, N + 1)]
+
+
+@pytest.mark.parametrize("length, h", [(116.0, 58.0), (80.0, 40.0)])
+def test_gust_length_gives_the_same_gust_as_half_its_gradient(gust_fmu, length, h) -> None:
+    """L > 0 with H left at its start value, and L = 2 H with both given, both mean H = L/2."""
+    out = STATION_OUTPUTS + ["gust.U_ds", "gust.H"]
+    run = dict(stop_time=1.6, step_size=1e-3, output_interval=1e-3, output=out)
+    by_h = fmpy.simulate_fmu(str(gust_fmu), start_values={"H": h}, **run)
+    by_l = fmpy.simulate_fmu(str(gust_fmu), start_values={"L": length}, **run)
+    both = fmpy.simulate_fmu(str(gust_fmu), start_values={"L": length, "H": h}, **run)
+    assert np.all(by_h["gust.H"] == h) and np.all(by_l["gust.H"] == h)
+    assert np.max(np.abs(by_h["gust.w[1]"])) > 1.0  # the gust passed station 1
+    for name in out:
+        scale = np.max(np.abs(by_h[name])) or 1.0
+        np.testing.assert_allclose(by_l[name], by_h[name], rtol=0, atol=1e-15 * scale)
+        np.testing.assert_array_equal(both[name], by_l[name])
+
+
+def test_gust_length_conflicting_with_gradient_is_fmi2error_naming_both(unzipped) -> None:
+    d, md = unzipped
+    drv = Driver(d, md)
+    assert drv.rejected_start_values({"L": 100.0, "H": 40.0}).status == 3
+    errors = [m for s, m in drv.messages if s == 3]
+    assert errors and all(text in errors[0] for text in ("'L' = 100.0", "'H' = 40.0"))
+    drv.fmu.freeInstance()
+
+
+def test_gust_length_outside_range_accepted_with_override(gust_fmu) -> None:
+    res = fmpy.simulate_fmu(str(gust_fmu), stop_time=0.02, output_interval=0.01,
+                            start_values={"L": 230.0, "allow_any_length": True}, output=["gust.H"])
+    assert np.all(res["gust.H"] == 115.0)
+
+
+def test_gust_gradient_pure_function() -> None:
+    assert gg.gust_gradient(30.0, 0.0, 58.0) == 30.0
+    assert gg.gust_gradient(58.0, 70.0, 58.0) == 35.0  # H at its start value: L decides
+    assert gg.gust_gradient(0.1 * 3, 0.6, 58.0) == 0.3  # equal up to rounding
+    with pytest.raises(gg.rt.ParameterError, match="'L' = 70.0 m conflicts with 'H' = 30.0 m"):
+        gg.gust_gradient(30.0, 70.0, 58.0)
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(gg.rt.ParameterError, match="'L' must be finite and >= 0"):
+            gg.gust_gradient(58.0, bad, 58.0)
+
+
 def test_any_length_and_explicit_amplitude_accepted(gust_fmu) -> None:
     res = fmpy.simulate_fmu(str(gust_fmu), stop_time=0.02, output_interval=0.01,
                             start_values={"H": 3.0, "allow_any_length": True, "altitude": 25000.0,
@@ -181,7 +229,7 @@ def test_simulate_fmu_raises_on_bad_parameter(gust_fmu) -> None:
 def test_reset_returns_to_start_state(unzipped) -> None:
     d, md = unzipped
     drv = Driver(d, md)
-    names = ["gust.w[1]", "gust.w_dot[1]", "gust.U_ds"]
+    names = ["gust.w[1]", "gust.w_dot[1]", "gust.U_ds", "gust.H"]
     drv.init({"t_start": 0.0, "amplitude": 7.0})
     for k in range(10):
         drv.fmu.doStep(0.01 * k, 0.01)
@@ -190,7 +238,7 @@ def test_reset_returns_to_start_state(unzipped) -> None:
     assert drv.get(["gust.U_ds"])[0] == 0.0  # outputs are back to their start values
     drv.init()
     fg = gg.flight_profile_alleviation(190000.0, 260000.0, 180000.0, 13100.0)
-    np.testing.assert_array_equal(drv.get(names), [0.0, 0.0, gg.design_gust_velocity_tas(58.0, fg, 10000.0)])
+    np.testing.assert_array_equal(drv.get(names), [0.0, 0.0, gg.design_gust_velocity_tas(58.0, fg, 10000.0), 58.0])
     drv.fmu.terminate()
     drv.fmu.freeInstance()
 

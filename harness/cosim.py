@@ -1,0 +1,319 @@
+"""Fixed-step co-simulation master for FMI 2.0 co-simulation FMUs on fmpy's ``FMU2Slave``.
+
+Connections join an output of one slave to an input of another (:func:`connect_by_name` joins
+equal names: GustGenerator ``gust.w[i]`` → GustROM ``gust.w[i]``, FlightDynamics6DOF
+``motion.dV[j]`` → GustROM, GustROM ``aero.F[j]`` → FlightDynamics6DOF). The communication
+step h is fixed; inputs are held constant over a step (zero-order hold). Two calling orders:
+
+At every communication point the inputs are refreshed in *dependency order*
+(:func:`dependency_order`): a slave with direct feedthrough from inputs to connected outputs
+(GustROM's loads; FlightDynamics6DOF's ``loads``/``load_factor``) gets its inputs before the
+slaves it feeds read them, so the recorded outputs at t_n are consistent with the inputs at t_n.
+
+``jacobi``
+    The inputs of every slave are set from the outputs at t_n (refresh); the results at t_n are
+    recorded; then every slave steps over [t_n, t_n + h] (``fmi2DoStep``) with those held
+    inputs. All slaves see inputs from t_n: the steps could run in parallel.
+
+``gauss-seidel`` (default)
+    The slaves step one after the other in ``order``; before its step, a slave's inputs are set
+    from the latest outputs of its sources — at t_{n+1} for a source that has already stepped,
+    at t_n otherwise. With the order GustGenerator, FlightDynamics6DOF, GustROM the 6-DOF block
+    flies [t_n, t_{n+1}] with the loads of t_n and the aerodynamic ROM with the gust and the
+    motion of t_{n+1}. After the last slave has stepped the inputs are refreshed once more, so
+    that feedthrough outputs recorded at t_{n+1} see inputs of t_{n+1}.
+
+Both are first-order accurate in h for a coupled system (the held inputs lag or lead by up to
+one step); :mod:`harness.validate` measures the order.
+
+fmpy pitfalls handled here: each instance gets its own logger callback object, kept alive
+for the life of the process (fmpy's native logger proxy keeps a global pointer to the latest
+one); each FMU is extracted once per process into its own temporary directory (a loaded shared
+library is never overwritten); every instance is terminated and freed by :meth:`Slave.close`
+(also on errors, via :class:`Master` as a context manager).
+"""
+from __future__ import annotations
+
+import tempfile
+import time as _time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable, Mapping, Sequence
+
+import fmpy
+import numpy as np
+from fmpy.fmi2 import FMU2Slave
+
+SCHEMES = ("gauss-seidel", "jacobi")
+
+_KEEP_ALIVE: list = []          # logger callbacks of every instance (see the module docstring)
+_EXTRACTED: dict[str, str] = {}  # FMU path -> unzip directory (one per FMU per process)
+
+
+class CoSimulationError(RuntimeError):
+    """A slave refused a call (fmi2Error/fmi2Fatal); the message carries the slave's log."""
+
+
+def extracted(fmu: Path) -> str:
+    """Unzip directory of ``fmu`` (extracted once per process into a fresh temporary directory)."""
+    key = str(Path(fmu).resolve())
+    if key not in _EXTRACTED:
+        _EXTRACTED[key] = fmpy.extract(key, tempfile.mkdtemp(prefix=Path(fmu).stem + "_"))
+    return _EXTRACTED[key]
+
+
+@dataclass(frozen=True)
+class Ports:
+    """Input and output names of an FMU (model-description order)."""
+
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+
+def fmu_ports(fmu: Path) -> Ports:
+    """The inputs and outputs of an FMU, read from its model description."""
+    md = fmpy.read_model_description(str(fmu))
+    return Ports(tuple(v.name for v in md.modelVariables if v.causality == "input"),
+                 tuple(v.name for v in md.modelVariables if v.causality == "output"))
+
+
+def start_values(fmu: Path) -> dict[str, float]:
+    """Start values of an FMU's Real variables that declare one (e.g. the builder's parameters)."""
+    md = fmpy.read_model_description(str(fmu))
+    return {v.name: float(v.start) for v in md.modelVariables if v.type == "Real" and v.start is not None}
+
+
+class Slave:
+    """One FMU instance: name, value references, logged messages, set/get by variable name."""
+
+    def __init__(self, name: str, fmu: Path) -> None:
+        self.name = name
+        self.fmu_path = Path(fmu)
+        self.md = fmpy.read_model_description(str(fmu))
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.vr = {n: v.valueReference for n, v in self.variables.items()}
+        ports = fmu_ports(fmu)
+        self.inputs, self.outputs = list(ports.inputs), list(ports.outputs)
+        self.feedthrough = {u.variable.name for u in self.md.outputs if u.dependencies}
+        self.messages: list[tuple[int, str]] = []
+        self.instance = FMU2Slave(guid=self.md.guid, unzipDirectory=extracted(fmu),
+                                  modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        callbacks = self._callbacks()
+        self.instance.instantiate(callbacks=callbacks)
+        _KEEP_ALIVE.append(callbacks)
+        self.open = True
+
+    def _callbacks(self):
+        from ctypes import byref
+
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                               fmi2CallbackLoggerTYPE)
+        from fmpy.logging import addLoggerProxy
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(self._log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        addLoggerProxy(byref(cb))
+        return cb
+
+    def _log(self, env, instance, status, category, message) -> None:
+        self.messages.append((int(status), message.decode(errors="replace") if message else ""))
+
+    def errors(self) -> str:
+        """The slave's logged warnings and errors, one per line."""
+        return "\n".join(m for s, m in self.messages if s >= 1)
+
+    def call(self, what: str, fn: Callable, *args):
+        """Call an FMI function; raise CoSimulationError naming the slave and its log on failure."""
+        try:
+            return fn(*args)
+        except Exception as exc:
+            raise CoSimulationError(f"{self.name}: {what} failed ({exc}); log: {self.errors() or '-'}") from None
+
+    def refs(self, names: Sequence[str]) -> list[int]:
+        unknown = [n for n in names if n not in self.vr]
+        if unknown:
+            raise KeyError(f"{self.name} ({self.md.modelName}) has no variables {unknown}")
+        return [self.vr[n] for n in names]
+
+    def initialise(self, start_values: Mapping[str, float], t0: float) -> None:
+        """setupExperiment, enterInitializationMode, set parameters/start values, exitInitializationMode."""
+        self.call("setupExperiment", self.instance.setupExperiment, None, t0)
+        self.call("enterInitializationMode", self.instance.enterInitializationMode)
+        for name, value in start_values.items():
+            self.set_values([name], [value])
+        self.call("exitInitializationMode", self.instance.exitInitializationMode)
+
+    def set_values(self, names: Sequence[str], values: Iterable[float]) -> None:
+        values = list(values)
+        refs = self.refs(names)
+        reals = [(r, v) for r, v, n in zip(refs, values, names) if self.variables[n].type == "Real"]
+        ints = [(r, v) for r, v, n in zip(refs, values, names) if self.variables[n].type in ("Integer", "Enumeration")]
+        bools = [(r, v) for r, v, n in zip(refs, values, names) if self.variables[n].type == "Boolean"]
+        if reals:
+            self.call("setReal", self.instance.setReal, [r for r, _ in reals], [float(v) for _, v in reals])
+        if ints:
+            self.call("setInteger", self.instance.setInteger, [r for r, _ in ints], [int(v) for _, v in ints])
+        if bools:
+            self.call("setBoolean", self.instance.setBoolean, [r for r, _ in bools], [bool(v) for _, v in bools])
+
+    def get_reals(self, refs: list[int]) -> list[float]:
+        return self.call("getReal", self.instance.getReal, refs)
+
+    def step(self, t: float, h: float) -> None:
+        self.call(f"doStep at t = {t:.6g} s", self.instance.doStep, t, h)
+
+    def close(self) -> None:
+        """fmi2Terminate (if possible) and fmi2FreeInstance, once."""
+        if not self.open:
+            return
+        self.open = False
+        try:
+            self.instance.terminate()
+        except Exception:  # an instance in the error state cannot terminate; it is still freed
+            pass
+        self.instance.freeInstance()
+
+
+@dataclass(frozen=True)
+class Connection:
+    """Output ``source.output`` feeds input ``target.input``."""
+
+    source: str
+    output: str
+    target: str
+    input: str
+
+
+def connect_by_name(slaves: Mapping[str, Slave | Ports]) -> list[Connection]:
+    """Every output of one slave (or FMU's ports) whose name is an input of another, in order.
+
+    Raises ValueError if an input would be fed by two sources.
+    """
+    fed: dict[tuple[str, str], str] = {}
+    out = []
+    for src_name, src in slaves.items():
+        for dst_name, dst in slaves.items():
+            if dst_name == src_name:
+                continue
+            for var in dst.inputs:
+                if var in src.outputs:
+                    if (dst_name, var) in fed:
+                        raise ValueError(f"input {dst_name}.{var} is fed by {fed[dst_name, var]} and {src_name}")
+                    fed[dst_name, var] = src_name
+                    out.append(Connection(src_name, var, dst_name, var))
+    return out
+
+
+def dependency_order(slaves: Mapping[str, Slave], connections: Sequence[Connection], order: Sequence[str]) -> list[str]:
+    """Slaves ordered so that a slave whose connected output has direct feedthrough comes before its targets.
+
+    Setting inputs in this order at a communication point makes every output consistent with
+    the inputs of that point; ties keep ``order``. A cycle of feedthrough connections (an
+    algebraic loop, which a fixed-step master cannot resolve) raises ValueError.
+    """
+    after: dict[str, set[str]] = {n: set() for n in order}
+    for c in connections:
+        if c.output in slaves[c.source].feedthrough:
+            after[c.target].add(c.source)
+    done: list[str] = []
+    while len(done) < len(order):
+        ready = [n for n in order if n not in done and after[n] <= set(done)]
+        if not ready:
+            raise ValueError(f"algebraic loop through direct feedthrough among {sorted(set(order) - set(done))}")
+        done.append(ready[0])
+    return done
+
+
+@dataclass
+class Result:
+    """Recorded outputs: ``time`` (n,) and ``values[(slave, variable)]`` (n,), plus the wall time."""
+
+    time: np.ndarray
+    values: dict[tuple[str, str], np.ndarray]
+    wall_s: float
+
+    def __getitem__(self, key: tuple[str, str]) -> np.ndarray:
+        return self.values[key]
+
+
+class Master:
+    """Fixed-step master over named slaves (module docstring for the two calling orders)."""
+
+    def __init__(self, slaves: Mapping[str, Slave], connections: Sequence[Connection], order: Sequence[str],
+                 scheme: str = "gauss-seidel") -> None:
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
+        if sorted(order) != sorted(slaves):
+            raise ValueError(f"order {list(order)} must name every slave {sorted(slaves)} once")
+        self.slaves, self.order, self.scheme = dict(slaves), list(order), scheme
+        self.refresh_order = dependency_order(self.slaves, connections, self.order)
+        self.links: dict[str, list[tuple[Slave, list[int], list[int]]]] = {}
+        for target in self.order:
+            groups: dict[str, tuple[list[int], list[int]]] = {}
+            for c in connections:
+                if c.target == target:
+                    src_refs, dst_refs = groups.setdefault(c.source, ([], []))
+                    src_refs.append(self.slaves[c.source].vr[c.output])
+                    dst_refs.append(self.slaves[target].vr[c.input])
+            self.links[target] = [(self.slaves[s], a, b) for s, (a, b) in groups.items()]
+
+    def __enter__(self) -> "Master":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        for s in self.slaves.values():
+            s.close()
+
+    def refresh(self) -> None:
+        """Set every slave's inputs from the current outputs, sources with feedthrough first."""
+        for name in self.refresh_order:
+            self.update_inputs(name)
+
+    def update_inputs(self, target: str) -> None:
+        """Set the inputs of ``target`` from the current outputs of its sources."""
+        dst = self.slaves[target]
+        for src, src_refs, dst_refs in self.links[target]:
+            values = src.get_reals(src_refs)
+            dst.call("setReal", dst.instance.setReal, dst_refs, values)
+
+    def run(self, start_values: Mapping[str, Mapping[str, float]], t_end: float, h: float,
+            record: Sequence[tuple[str, str]], t0: float = 0.0) -> Result:
+        """Initialise every slave, co-simulate [t0, t_end] with step h, record ``record`` at every point."""
+        if not (np.isfinite(h) and h > 0):
+            raise ValueError(f"communication step must be finite and > 0, got {h!r}")
+        n = int(round((t_end - t0) / h))
+        if n < 1 or abs(t0 + n * h - t_end) > 1e-9 * max(1.0, abs(t_end)):
+            raise ValueError(f"t_end - t0 = {t_end - t0!r} s is not a whole number of steps h = {h!r} s")
+        for name in self.order:
+            self.slaves[name].initialise(start_values.get(name, {}), t0)
+        by_slave: dict[str, tuple[list[int], list[int]]] = {}
+        for k, (s, var) in enumerate(record):
+            refs, cols = by_slave.setdefault(s, ([], []))
+            refs.append(self.slaves[s].refs([var])[0])
+            cols.append(k)
+        data = np.empty((n + 1, len(record)))
+        wall = _time.perf_counter()
+        self.refresh()
+        for i in range(n + 1):
+            for s, (refs, cols) in by_slave.items():
+                data[i, cols] = self.slaves[s].get_reals(refs)
+            if i == n:
+                break
+            t = t0 + i * h
+            if self.scheme == "jacobi":
+                for name in self.order:
+                    self.slaves[name].step(t, h)
+            else:
+                for k, name in enumerate(self.order):
+                    if k:
+                        self.update_inputs(name)
+                    self.slaves[name].step(t, h)
+            self.refresh()
+        wall = _time.perf_counter() - wall
+        time = t0 + h * np.arange(n + 1)
+        return Result(time, {key: data[:, k] for k, key in enumerate(record)}, wall)

@@ -1,0 +1,259 @@
+"""The FMU systems of a ``gustrom build`` output and its validation cases, run with :mod:`harness.cosim`.
+
+Two systems (DESIGN §5–6):
+
+``split``
+    GustGenerator → GustROM ⇄ FlightDynamics6DOF, connected by equal names; Gauss–Seidel
+    order :data:`SPLIT_ORDER` (or Jacobi). The GustGenerator is left out of the
+    initial-disturbance case (still air; GustROM's gust inputs stay 0).
+``coupled``
+    GustGenerator → CoupledGustROM (CoupledGustROM alone for the initial disturbance).
+
+The cases are those of ``OUT/summary.json`` with a free aircraft: the '1-cos' gusts (0.01 % of
+U∞), the initial pitch disturbance and, not gated, the CS-25 design gust (against the
+nonlinear FOM). Each FMU run is recorded as a :class:`builder.time_domain.Trace` with the FOM
+reference's column names and units (``OUT/reference/<case>.csv``):
+
+* coupled: every column, from CoupledGustROM's outputs (``fmus/_rom_resource.OUTPUTS``);
+* split, from FlightDynamics6DOF (trimmed level flight: stability axes = Earth axes at t = 0):
+  x = x_E − U₀t, y = y_E, z = z_E + h₀; φ, θ − α₀, ψ; ẋ, ẏ, ż = R_eb ν − (U₀, 0, 0); the Euler
+  angle rates from (p, q, r); F, M = ``loads.F``/``loads.M`` (complete perturbation loads, with
+  the apparent mass); load_factor = −ΔF_z/(m g) (the FOM's aerodynamic increment). CL, Cm and the
+  generalised forces are not reconstructed for the split system (GustROM's own CL, Cm, gaf
+  exclude the apparent mass and the turning of the trim loads).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from builder.report import read_trace as report_read_trace
+from builder.time_domain import Trace, trace_layout
+from fmus import _rom_resource as rr
+
+from .cosim import Connection, Master, Result, Slave, connect_by_name, fmu_ports, start_values
+
+SPLIT_ORDER = ("GustGenerator", "FlightDynamics6DOF", "GustROM")
+COUPLED_ORDER = ("GustGenerator", "CoupledGustROM")
+SYSTEMS = ("split", "coupled")
+FMU_NAMES = ("GustGenerator", "GustROM", "FlightDynamics6DOF", "CoupledGustROM")
+#: Compared quantities (FOM column names) by gust direction: pitch rate, load factor, F_z, M_y.
+QUANTITIES = {"vertical": ("theta_dot", "load_factor", "Fz", "My"),
+              "lateral": ("phi_dot", "psi_dot", "Fy", "Mx", "Mz")}
+SPLIT_COLUMNS = ("x", "y", "z", "phi", "theta", "psi", "x_dot", "y_dot", "z_dot", "phi_dot", "theta_dot",
+                 "psi_dot", "Fx", "Fy", "Fz", "Mx", "My", "Mz", "load_factor")
+
+
+class BuildOutputError(ValueError):
+    """The build folder lacks something the harness needs; the message names it."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One validation case of a build (from ``summary.json``)."""
+
+    name: str
+    title: str
+    kind: str                   # "gust", "initial" or "nonlinear"
+    reference: Path
+    t_end: float
+    dt: float
+    H: float | None = None
+    amplitude: float | None = None
+    gust_front_s: float | None = None
+    initial: Mapping[str, float] = field(default_factory=dict)
+    t_from: float = 0.0
+    gated: bool = True
+    direction: str = "vertical"
+
+    def reference_trace(self) -> Trace:
+        return read_trace(self.reference)
+
+
+def read_trace(path: Path) -> Trace:
+    """A trace CSV (``Trace.write_csv``: header 'name [unit]', time first) as a Trace."""
+    cols, units = report_read_trace(Path(path))
+    time = cols.pop("time")
+    return Trace(time, cols, {n: units[n] for n in cols})
+
+
+class GustSystem:
+    """The FMUs and cases of one build output folder."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = Path(out)
+        summary = self.out / "summary.json"
+        if not summary.is_file():
+            raise BuildOutputError(f"{summary} not found: is {self.out} the output folder of `gustrom build`?")
+        self.summary = json.loads(summary.read_text())
+        self.fmus = {name: self.out / "fmus" / f"{name}.fmu" for name in FMU_NAMES}
+        missing = [str(p) for p in self.fmus.values() if not p.is_file()]
+        if missing:
+            raise BuildOutputError(f"missing FMUs {missing} (rebuild with `gustrom build`)")
+        self.cases = read_cases(self.out, self.summary)
+        fd = start_values(self.fmus["FlightDynamics6DOF"])
+        self.trim = {k: fd[k] for k in ("U0", "alpha0", "altitude0", "mass", "g")}
+
+    def case(self, name: str) -> Case:
+        for c in self.cases:
+            if c.name == name:
+                return c
+        raise KeyError(f"no case {name!r} in {self.out} (cases: {[c.name for c in self.cases]})")
+
+    # -- assembling a run -------------------------------------------------------------------
+    def members(self, system: str, case: Case) -> tuple[str, ...]:
+        """FMUs of ``system`` for ``case`` in calling order."""
+        if system not in SYSTEMS:
+            raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
+        order = SPLIT_ORDER if system == "split" else COUPLED_ORDER
+        return tuple(n for n in order if case.kind != "initial" or n != "GustGenerator")
+
+    def start_values(self, system: str, case: Case) -> dict[str, dict[str, float]]:
+        """Parameters of each FMU for ``case`` (the rest keep the build's start values)."""
+        values: dict[str, dict[str, float]] = {}
+        if case.kind != "initial":
+            values["GustGenerator"] = {"H": case.H, "amplitude": case.amplitude, "t_start": case.gust_front_s}
+        if case.initial:
+            if system == "split":
+                index = {"phi": 1, "theta": 2, "psi": 3}
+                unknown = sorted(set(case.initial) - set(index))
+                if unknown:
+                    raise BuildOutputError(f"case {case.name}: the split system takes attitude disturbances only, "
+                                           f"not {unknown}")
+                values["FlightDynamics6DOF"] = {f"delta_euler0[{index[k]}]": v for k, v in case.initial.items()}
+            else:
+                values["CoupledGustROM"] = {f"initial.{k}": v for k, v in case.initial.items()}
+        return values
+
+    def open(self, system: str, case: Case, scheme: str = "gauss-seidel") -> Master:
+        """A master over fresh instances of the system's FMUs, connected by name."""
+        names = self.members(system, case)
+        slaves: dict[str, Slave] = {}
+        try:
+            for n in names:
+                slaves[n] = Slave(n, self.fmus[n])
+            return Master(slaves, connect_by_name(slaves), names, scheme)
+        except Exception:
+            for s in slaves.values():
+                s.close()
+            raise
+
+    def connections(self, system: str, case: Case) -> list[Connection]:
+        """The name-matched connections of ``system`` (from the model descriptions)."""
+        return connect_by_name({n: fmu_ports(self.fmus[n]) for n in self.members(system, case)})
+
+    # -- running ------------------------------------------------------------------------------
+    def run(self, system: str, case: Case, h: float | None = None, scheme: str = "gauss-seidel",
+            t_end: float | None = None) -> tuple[Trace, Result]:
+        """Co-simulate ``case`` with communication step h (default: the reference's dt)."""
+        h = case.dt if h is None else h
+        t_end = case.t_end if t_end is None else t_end
+        record = split_record() if system == "split" else coupled_record()
+        with self.open(system, case, scheme) as master:
+            result = master.run(self.start_values(system, case), t_end, h, record)
+        trace = self.split_trace(result) if system == "split" else coupled_trace(result)
+        return trace, result
+
+    def split_trace(self, r: Result) -> Trace:
+        """FOM-column trace of a split run (module docstring)."""
+        fd = "FlightDynamics6DOF"
+        tr = self.trim
+        t = r.time
+        pos = np.column_stack([r[fd, f"position[{i}]"] for i in (1, 2, 3)])
+        eul = np.column_stack([r[fd, f"euler[{i}]"] for i in (1, 2, 3)])
+        quat = np.column_stack([r[fd, f"quaternion[{i}]"] for i in (1, 2, 3, 4)])
+        nu = np.column_stack([r[fd, f"velocity[{i}]"] for i in (1, 2, 3)])
+        pqr = np.column_stack([r[fd, f"rates[{i}]"] for i in (1, 2, 3)])
+        v_e = np.einsum("nij,nj->ni", body_to_earth(quat), nu)
+        cols = {"x": pos[:, 0] - tr["U0"] * t, "y": pos[:, 1], "z": pos[:, 2] + tr["altitude0"],
+                "phi": eul[:, 0], "theta": eul[:, 1] - tr["alpha0"], "psi": eul[:, 2],
+                "x_dot": v_e[:, 0] - tr["U0"], "y_dot": v_e[:, 1], "z_dot": v_e[:, 2]}
+        cols.update(zip(("phi_dot", "theta_dot", "psi_dot"), euler_rates(eul, pqr).T))
+        for i, ax in enumerate("xyz", start=1):
+            cols[f"F{ax}"] = r[fd, f"loads.F[{i}]"]
+            cols[f"M{ax}"] = r[fd, f"loads.M[{i}]"]
+        cols["load_factor"] = -cols["Fz"] / (tr["mass"] * tr["g"])
+        _, units = trace_layout()
+        return Trace(t, cols, {k: units[k] for k in cols})
+
+
+def write_system_ssp(gs: GustSystem, path: Path, case_name: str = "gust_H58") -> Path:
+    """``OUT/system.ssp``: the split system with the FMUs inside, parameterised for ``case_name``.
+
+    The gust parameters (H, amplitude, t_start) of the case are the GustGenerator's parameter
+    bindings; the default experiment is the case's duration and step. The other FMUs keep the
+    build's start values (mass, inertia, trim, added mass, station positions).
+    """
+    from .ssp import write_ssp
+
+    case = gs.case(case_name)
+    names = gs.members("split", case)
+    connections = [(c.source, c.output, c.target, c.input) for c in gs.connections("split", case)]
+    return write_ssp(Path(path), [(n, gs.fmus[n]) for n in names], connections, gs.start_values("split", case),
+                     system_name="GustSystem", start_time=0.0, stop_time=case.t_end, step_size=case.dt)
+
+
+def read_cases(out: Path, summary: Mapping) -> list[Case]:
+    """The free-aircraft cases of a build (the fixed-aircraft case has no FMU counterpart)."""
+    rows = summary.get("validation", {}).get("cases", [])
+    t_from = {r["case"]: float(r.get("from_s", 0.0)) for r in rows}
+    cases = []
+    for c in summary.get("cases", []):
+        if c["kind"] not in ("gust", "initial", "nonlinear"):
+            continue
+        ref = Path(out) / c["reference"]
+        if not ref.is_file():
+            raise BuildOutputError(f"reference trace {ref} of case {c['name']} not found")
+        if c["kind"] != "initial" and c.get("gust_front_s") is None:
+            raise BuildOutputError(f"case {c['name']} has no gust_front_s in summary.json (built by an older "
+                                   "gustrom: rebuild)")
+        time = np.loadtxt(ref, delimiter=",", skiprows=1, usecols=0)
+        cases.append(Case(c["name"], c["title"], c["kind"], ref, float(time[-1]), float(time[1] - time[0]),
+                          c.get("H_m"), c.get("amplitude_m_s"), c.get("gust_front_s"), dict(c.get("initial") or {}),
+                          t_from.get(c["name"], 0.0), gated=c["kind"] != "nonlinear"))
+    return cases
+
+
+def split_record() -> list[tuple[str, str]]:
+    fd = "FlightDynamics6DOF"
+    names = [f"position[{i}]" for i in (1, 2, 3)] + [f"euler[{i}]" for i in (1, 2, 3)]
+    names += [f"quaternion[{i}]" for i in (1, 2, 3, 4)] + [f"velocity[{i}]" for i in (1, 2, 3)]
+    names += [f"rates[{i}]" for i in (1, 2, 3)] + [f"loads.F[{i}]" for i in (1, 2, 3)]
+    names += [f"loads.M[{i}]" for i in (1, 2, 3)]
+    return [(fd, n) for n in names]
+
+
+def coupled_record() -> list[tuple[str, str]]:
+    return [("CoupledGustROM", fmu_name) for _, fmu_name, _, _ in rr.OUTPUTS]
+
+
+def coupled_trace(r: Result) -> Trace:
+    """FOM-column trace of a CoupledGustROM run (its outputs map one to one)."""
+    _, units = trace_layout()
+    cols = {rom_name: r["CoupledGustROM", fmu_name] for rom_name, fmu_name, _, _ in rr.OUTPUTS}
+    return Trace(r.time, cols, {k: units[k] for k in cols})
+
+
+def body_to_earth(q: np.ndarray) -> np.ndarray:
+    """Direction-cosine matrices R_eb (n, 3, 3) of unit quaternions q (n, 4), scalar first."""
+    q0, q1, q2, q3 = q.T
+    return np.stack([
+        np.stack([q0**2 + q1**2 - q2**2 - q3**2, 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)], -1),
+        np.stack([2 * (q1 * q2 + q0 * q3), q0**2 - q1**2 + q2**2 - q3**2, 2 * (q2 * q3 - q0 * q1)], -1),
+        np.stack([2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), q0**2 - q1**2 - q2**2 + q3**2], -1)], 1)
+
+
+def euler_rates(euler: np.ndarray, pqr: np.ndarray) -> np.ndarray:
+    """3-2-1 Euler-angle rates (n, 3) from the angles (φ, θ, ψ) and body rates (p, q, r)."""
+    phi, theta = euler[:, 0], euler[:, 1]
+    p, q, r = pqr.T
+    s, c = np.sin(phi), np.cos(phi)
+    return np.column_stack([p + (q * s + r * c) * np.tan(theta), q * c - r * s, (q * s + r * c) / np.cos(theta)])
+
+
+__all__ = ["GustSystem", "Case", "write_system_ssp", "BuildOutputError", "read_trace", "read_cases", "SPLIT_ORDER", "COUPLED_ORDER",
+           "SYSTEMS", "QUANTITIES"]

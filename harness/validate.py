@@ -1,0 +1,224 @@
+"""`gustrom validate OUT`: the FMUs of a build, co-simulated with fmpy, against the FOM reference.
+
+For every free-aircraft case of the build (:func:`harness.system.read_cases`) the split system
+(GustGenerator → GustROM ⇄ FlightDynamics6DOF) and CoupledGustROM run at the default
+communication step (the reference's Δt) and are compared with ``OUT/reference/<case>.csv``
+(and with each other) by the metrics of :func:`builder.cases.error_metrics` — NRMSE and peak
+error (gated), peak-time shift (reported) — for the quantities :data:`harness.system.QUANTITIES`
+(pitch rate, load factor, F_z, M_y). The tolerances, all in :data:`TOLERANCES`, apply to both
+NRMSE and peak error; the initial-disturbance case is compared after its ``from_s`` (1 s) as
+in the build, and the CS-25 design gust (against the nonlinear FOM) is reported, not gated.
+
+Also:
+
+* a communication-step convergence study (:data:`CONVERGENCE_STEPS`, split system, case
+  :data:`CONVERGENCE_CASE`): the error of each run against a run at
+  :data:`CONVERGENCE_REFERENCE_STEP`, on the grid of the largest step, and the observed
+  order log2(e(2h)/e(h)) — first order is expected (inputs held over a step); gated on a
+  decreasing error with observed order ≥ :data:`MIN_ORDER`;
+* the SSP file ``OUT/system.ssp`` (:func:`harness.system.write_system_ssp`) run through fmpy's
+  ``simulate_ssp`` (Jacobi) against the harness's own Jacobi run of the same system;
+* the real-time factor of the split co-simulation at the default step and the time of the
+  in-process ROM (the build's combined ROM, ``builder.state_space``) on the same case.
+
+Writes ``OUT/validation.json`` (the JSON of ``--json``) and figures into ``OUT/report/``,
+then rewrites the report index (:func:`builder.report.write_report`, which adds the
+validation section). :func:`main` returns 1 when a gated check fails.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from builder.cases import error_metrics
+
+from .system import QUANTITIES, Case, GustSystem, write_system_ssp
+
+#: Gated tolerances on NRMSE and peak error (fractions), at 0.01 % gust amplitude.
+TOLERANCES = {"split vs FOM": 0.02, "coupled vs FOM": 0.01, "split vs coupled": 0.01, "SSP vs harness": 0.01}
+CONVERGENCE_CASE = "gust_H30"
+CONVERGENCE_STEPS = (0.008, 0.004, 0.002, 0.001)
+CONVERGENCE_REFERENCE_STEP = 0.00025
+CONVERGENCE_T_END = 2.0          #: s of the convergence runs (the gust has passed, the response peaked)
+MIN_ORDER = 0.8
+SSP_CASE = "gust_H58"
+
+
+@dataclass
+class Run:
+    """One co-simulation of a case: its trace and the wall time."""
+
+    trace: object
+    wall_s: float
+
+
+def compare(case: Case, comparison: str, ref, val, gated: bool) -> list[dict]:
+    """Rows {case, comparison, quantity, nrmse, peak_rel_error, peak_time_shift_s, tolerance, passed}."""
+    tol = TOLERANCES[comparison]
+    mask = ref.time >= case.t_from - 1e-12
+    rows = []
+    for q in QUANTITIES[case.direction]:
+        m = error_metrics(ref.time[mask], ref.columns[q][mask], val.columns[q][mask])
+        ok = m["nrmse"] <= tol and m["peak_rel_error"] <= tol
+        rows.append({"case": case.name, "comparison": comparison, "quantity": q, **m, "tolerance": tol,
+                     "gated": gated, "passed": bool(ok)})
+    return rows
+
+
+def validate_cases(gs: GustSystem, progress=None) -> tuple[list[dict], dict[str, dict[str, Run]]]:
+    """Both systems on every case at the default step; the comparison rows and the runs."""
+    rows, runs = [], {}
+    for case in gs.cases:
+        ref = case.reference_trace()
+        runs[case.name] = {}
+        for system in ("split", "coupled"):
+            trace, result = gs.run(system, case)
+            runs[case.name][system] = Run(trace, result.wall_s)
+            if progress:
+                progress.update(1)
+        rows += compare(case, "split vs FOM", ref, runs[case.name]["split"].trace, case.gated)
+        rows += compare(case, "coupled vs FOM", ref, runs[case.name]["coupled"].trace, case.gated)
+        rows += compare(case, "split vs coupled", runs[case.name]["coupled"].trace, runs[case.name]["split"].trace,
+                        case.gated)
+    return rows, runs
+
+
+def convergence_study(gs: GustSystem, steps: Sequence[float] = CONVERGENCE_STEPS,
+                      reference_step: float = CONVERGENCE_REFERENCE_STEP, t_end: float = CONVERGENCE_T_END,
+                      scheme: str = "gauss-seidel") -> list[dict]:
+    """[{step_s, error, order}]: max over the quantities of NRMSE against the finest run (module doc)."""
+    case = gs.case(CONVERGENCE_CASE)
+    ref, _ = gs.run("split", case, reference_step, scheme, t_end)
+    coarse = max(steps)
+    grid = np.arange(0.0, t_end + 1e-9, coarse)
+    out = []
+    for h in steps:
+        trace, _ = gs.run("split", case, h, scheme, t_end)
+        err = 0.0
+        for q in QUANTITIES[case.direction]:
+            r = np.interp(grid, ref.time, ref.columns[q])
+            v = np.interp(grid, trace.time, trace.columns[q])
+            err = max(err, float(np.sqrt(np.mean((v - r) ** 2)) / np.max(np.abs(r))))
+        out.append({"step_s": h, "error": err})
+    for a, b in zip(out, out[1:]):
+        b["order"] = float(np.log(a["error"] / b["error"]) / np.log(a["step_s"] / b["step_s"]))
+    return out
+
+
+def convergence_passed(conv: list[dict]) -> bool:
+    errors = [c["error"] for c in conv]
+    return all(b < a for a, b in zip(errors, errors[1:])) and all(c["order"] >= MIN_ORDER for c in conv[1:])
+
+
+def ssp_check(gs: GustSystem, ssp: Path) -> list[dict]:
+    """OUT/system.ssp through fmpy's simulate_ssp against the harness's Jacobi run of the same case."""
+    from .ssp import simulate_ssp_file
+
+    case = gs.case(SSP_CASE)
+    fmpy_run = simulate_ssp_file(ssp)
+    mine, result = gs.run("split", case, scheme="jacobi", t_end=float(fmpy_run["time"][-1]))
+    rows = []
+    for q, path in (("Fz", "FlightDynamics6DOF.loads.F[3]"), ("My", "FlightDynamics6DOF.loads.M[2]")):
+        if path not in fmpy_run:
+            continue
+        r = np.interp(fmpy_run["time"], mine.time, mine.columns[q])
+        m = error_metrics(fmpy_run["time"], r, fmpy_run[path])
+        tol = TOLERANCES["SSP vs harness"]
+        rows.append({"case": case.name, "comparison": "SSP vs harness", "quantity": q, **m, "tolerance": tol,
+                     "gated": True, "passed": bool(m["nrmse"] <= tol and m["peak_rel_error"] <= tol)})
+    return rows
+
+
+def in_process_rom_seconds(gs: GustSystem, case: Case) -> float:
+    """Seconds of the build's combined ROM in process (exact ZOH stepping, outputs included) on ``case``."""
+    start = time.perf_counter()
+    in_process_rom_outputs(gs, case)
+    return time.perf_counter() - start
+
+
+def in_process_rom_outputs(gs: GustSystem, case: Case) -> np.ndarray:
+    """Outputs (n_t, n_y) of the build's combined ROM for the case's gust at its stations."""
+    from builder.gust import TravellingGust, one_minus_cosine
+    from builder.state_space import simulate_states
+
+    with np.load(gs.out / "rom" / "rom_combined.npz", allow_pickle=False) as d:
+        A, B, B_rate, C, D, D_rate, sx = (d[k] for k in ("A", "B", "B_rate", "C", "D", "D_rate", "station_x"))
+    t = np.arange(0.0, case.t_end + 1e-9, case.dt)
+    gust = TravellingGust(one_minus_cosine(case.H, case.amplitude), sx, gs.trim["U0"], t_start=case.gust_front_s)
+    vals = [gust(ti) for ti in t]
+    g, gd = np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
+    zs = simulate_states(A, np.hstack([B, B_rate]), np.hstack([g, gd]), case.dt, hold="zero")
+    return zs @ C.T + g @ D.T + gd @ D_rate.T
+
+
+def run_validation(out: Path, *, convergence: bool = True, plots: bool = True) -> dict:
+    """Everything of the module docstring; returns the JSON document (also written to OUT/validation.json)."""
+    from tqdm import tqdm
+
+    gs = GustSystem(out)
+    with tqdm(total=2 * len(gs.cases), desc="gustrom validate", unit="run") as bar:
+        rows, runs = validate_cases(gs, bar)
+    ssp = write_system_ssp(gs, out / "system.ssp")
+    rows += ssp_check(gs, ssp)
+    conv = convergence_study(gs) if convergence else []
+    timing_case = gs.case(SSP_CASE)
+    split_wall = runs[timing_case.name]["split"].wall_s
+    coupled_wall = runs[timing_case.name]["coupled"].wall_s
+    rom_s = in_process_rom_seconds(gs, timing_case)
+    doc = {
+        "cases": rows,
+        "convergence": conv,
+        "convergence_case": CONVERGENCE_CASE if convergence else None,
+        "convergence_passed": convergence_passed(conv) if conv else None,
+        "realtime_factor": timing_case.t_end / split_wall,
+        "timing": {"case": timing_case.name, "simulated_s": timing_case.t_end, "step_s": timing_case.dt,
+                   "split_cosim_s": split_wall, "coupled_cosim_s": coupled_wall,
+                   "coupled_realtime_factor": timing_case.t_end / coupled_wall, "in_process_rom_s": rom_s,
+                   "cosim_over_in_process": split_wall / rom_s},
+        "tolerances": TOLERANCES,
+        "passed": passed(rows, conv),
+    }
+    (Path(out) / "validation.json").write_text(json.dumps(doc, indent=2))
+    if plots:
+        from .validation_plots import plot_cases, plot_convergence
+        plot_cases(gs, runs, Path(out) / "report")
+        if conv:
+            plot_convergence(conv, Path(out) / "report")
+        from builder.report import write_report
+        write_report(Path(out))
+    return doc
+
+
+def passed(rows: list[dict], conv: list[dict]) -> bool:
+    ok = all(r["passed"] for r in rows if r["gated"])
+    return bool(ok and (not conv or convergence_passed(conv)))
+
+
+def format_table(doc: dict) -> str:
+    """Plain-text table of every comparison and the convergence study."""
+    lines = [f"{'case':16s} {'comparison':17s} {'quantity':12s} {'peak err':>9s} {'NRMSE':>9s} "
+             f"{'t shift':>9s} {'tol':>6s}  result"]
+    for r in doc["cases"]:
+        verdict = ("ok" if r["passed"] else "FAIL") if r["gated"] else "(not gated)"
+        lines.append(f"{r['case']:16s} {r['comparison']:17s} {r['quantity']:12s} {100 * r['peak_rel_error']:8.3f}% "
+                     f"{100 * r['nrmse']:8.3f}% {1000 * r['peak_time_shift_s']:7.2f}ms {100 * r['tolerance']:5.1f}%  "
+                     f"{verdict}")
+    if doc["convergence"]:
+        lines.append(f"convergence ({doc['convergence_case']}, split, error against h = "
+                     f"{1000 * CONVERGENCE_REFERENCE_STEP:g} ms):")
+        for c in doc["convergence"]:
+            order = f"  order {c['order']:.2f}" if "order" in c else ""
+            lines.append(f"  h = {1000 * c['step_s']:6.3f} ms  error {c['error']:.3e}{order}")
+        lines.append("  " + ("ok" if doc["convergence_passed"] else f"FAIL (order < {MIN_ORDER} or not decreasing)"))
+    t = doc["timing"]
+    lines.append(f"real-time factor (split, {t['case']}, h = {1000 * t['step_s']:g} ms): {doc['realtime_factor']:.1f} "
+                 f"({t['simulated_s']:g} s in {t['split_cosim_s']:.2f} s); CoupledGustROM alone "
+                 f"{t['coupled_realtime_factor']:.1f}; in-process ROM {t['in_process_rom_s']:.3f} s "
+                 f"(co-simulation {t['cosim_over_in_process']:.0f}x slower)")
+    lines.append("all tolerances met" if doc["passed"] else "TOLERANCES MISSED")
+    return "\n".join(lines)
