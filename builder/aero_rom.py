@@ -69,9 +69,11 @@ class AeroReducedModel:
         return self.A.shape[0]
 
     def simulate(self, a: np.ndarray, g: np.ndarray, g_dot: np.ndarray, dt: float,
-                 hold: str = "linear") -> np.ndarray:
-        """Outputs (n_t, n_y) for inputs sampled every dt (``hold`` as :func:`builder.state_space.simulate_states`)."""
-        zs = simulate_states(self.A, np.hstack([self.B_motion, self.B]), np.hstack([a, g]), dt, hold=hold)
+                 hold: str = "linear", a_dot: np.ndarray | None = None) -> np.ndarray:
+        """Outputs (n_t, n_y) for inputs sampled every dt (``hold`` as :func:`builder.state_space.simulate_states`;
+        "rate" — the GustROM FMU's scheme — extrapolates a with ``a_dot`` and g with g_dot over each step)."""
+        rate = np.hstack([a_dot, g_dot]) if hold == "rate" else None
+        zs = simulate_states(self.A, np.hstack([self.B_motion, self.B]), np.hstack([a, g]), dt, hold=hold, v_rate=rate)
         return zs @ self.C.T + a @ self.D_motion.T + g @ self.D.T + g_dot @ self.D_rate.T
 
 

@@ -9,6 +9,7 @@ with ``BUILD_FAILED.txt`` naming the stage and the reason. Layout (DESIGN §7):
     OUT/rom/traces/*.csv         ROM traces of every case
     OUT/fmus/*.fmu               CoupledGustROM, GustROM, GustGenerator (at the ROM's stations), FlightDynamics6DOF
     OUT/reference/<case>.csv     FOM traces (time first, SI units in the header)
+    OUT/system.ssp               the split FMU system, SSP 1.0 (:func:`harness.system.write_system_ssp`)
     OUT/report/index.md + PNG    the report (:mod:`builder.report`)
     OUT/summary.json             sizes, costs, timings, modes, validation errors
 """
@@ -293,6 +294,8 @@ class Builder:
         s["options"] = vars(self.o)
         s["timings"] = self.timings
         (tmp / "summary.json").write_text(json.dumps(s, indent=2, default=float))
+        from harness.system import GustSystem, write_system_ssp
+        write_system_ssp(GustSystem(tmp), tmp / "system.ssp")
         from .report import write_report
         write_report(tmp)
 

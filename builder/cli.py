@@ -6,6 +6,8 @@
     gustrom build    [--aircraft …] [--preset …] --out OUT [--variant …] [--pod-snapshots coupled|fixed]
     gustrom simulate [--aircraft …] [--preset …] [--gust-H M] [--amplitude M/S] [--direction vertical|lateral]
                      [--pitch-deg DEG] [--t-end S] [--dt S] --out FILE.csv
+    gustrom validate OUT [--json] [--no-convergence]
+    gustrom demo     [--out OUT] [--aircraft …] [--preset …]      (build + validate)
 """
 from __future__ import annotations
 
@@ -171,6 +173,31 @@ def cmd_build(args: argparse.Namespace) -> int:
     return 0 if v["passed"] else 1
 
 
+def cmd_validate(args: argparse.Namespace) -> int:
+    from harness.system import BuildOutputError
+    from harness.validate import format_table, run_validation
+    try:
+        doc = run_validation(Path(args.out), convergence=not args.no_convergence)
+    except BuildOutputError as exc:
+        print(f"gustrom validate: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(doc, indent=2) if args.json else format_table(doc))
+    if not args.json:
+        print(f"report: {Path(args.out) / 'report' / 'index.md'}")
+    return 0 if doc["passed"] else 1
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """`gustrom build` on the aircraft, then `gustrom validate` on the result."""
+    args.variant, args.pod_snapshots, args.dt, args.no_nonlinear = "interpolated", "coupled", 0.002, False
+    built = cmd_build(args)
+    if built not in (0, 1):
+        return built
+    args.json, args.no_convergence = False, False
+    validated = cmd_validate(args)
+    return max(built, validated)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gustrom", description="Gust-load reduced-order models of free-flying aircraft")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -210,6 +237,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=float, default=0.002)
     p.add_argument("--out", required=True, help="CSV file for the traces")
     p.set_defaults(func=cmd_simulate)
+    p = sub.add_parser("validate", help="co-simulate the FMUs of a build with fmpy against the FOM reference traces")
+    p.add_argument("out", help="output folder of `gustrom build`")
+    p.add_argument("--json", action="store_true", help="print the validation document as JSON")
+    p.add_argument("--no-convergence", action="store_true", help="skip the communication-step convergence study")
+    p.set_defaults(func=cmd_validate)
+    p = sub.add_parser("demo", help="build the (default) aircraft and validate its FMUs: the main job")
+    _aircraft_args(p)
+    p.add_argument("--out", default="out", help="output folder (default: ./out)")
+    p.set_defaults(func=cmd_demo)
     return parser
 
 

@@ -623,6 +623,53 @@ def section_cases(summary: dict, out: Path, report_dir: Path) -> list[str]:
     return lines
 
 
+def section_fmus(out: Path, report_dir: Path) -> list[str]:
+    """The FMUs co-simulated with fmpy against the FOM (``OUT/validation.json`` of `gustrom validate`)."""
+    lines = ["## FMUs co-simulated against the FOM (`gustrom validate`)", ""]
+    path = out / "validation.json"
+    if not path.is_file():
+        return lines + [not_available("FMU validation", "run `gustrom validate OUT` (or `gustrom demo`)")]
+    doc = json.loads(path.read_text())
+    rows, failed = [], 0
+    for r in doc.get("cases", []):
+        ok = bool(r.get("passed"))
+        failed += (not ok) and bool(r.get("gated"))
+        result = "pass" if ok else ("**FAIL**" if r.get("gated") else "fail (reported, not gated)")
+        if not r.get("gated"):
+            result += " · not gated"
+        rows.append([fmt(r.get("case")), fmt(r.get("comparison")), QUANTITY_LABELS.get(r.get("quantity"), fmt(r.get("quantity"))),
+                     fmt_pct(r.get("peak_rel_error")), fmt_pct(r.get("nrmse")),
+                     fmt(1000 * r["peak_time_shift_s"] if isinstance(r.get("peak_time_shift_s"), (int, float)) else None, ".2f"),
+                     fmt_pct(r.get("tolerance")), result])
+    lines += ["Split system GustGenerator → GustROM ⇄ FlightDynamics6DOF and CoupledGustROM, each driven by fmpy "
+              "(`harness/cosim.py`, Jacobi, communication step = the reference's Δt), against the FOM reference "
+              "traces and against each other. Tolerances apply to the peak error and the NRMSE; the peak-time "
+              "shift is reported.", ""]
+    lines += md_table(["case", "comparison", "quantity", "peak error [%]", "NRMSE [%]", "peak-time shift [ms]",
+                       "tolerance [%]", "result"], rows)
+    verdict = "PASS" if doc.get("passed") else "FAIL"
+    lines += ["", f"**Verdict: {verdict}** ({failed} gated comparison(s) out of tolerance)."]
+    for r_case in dict.fromkeys(r.get("case") for r in doc.get("cases", []) if r.get("comparison") != "SSP vs harness"):
+        fig = f"fmu_{r_case}.png"
+        if (report_dir / fig).is_file():
+            lines += ["", f"![FMUs against the FOM, {r_case}]({fig})"]
+    conv = doc.get("convergence") or []
+    if conv:
+        lines += ["", f"### Communication-step convergence (case {fmt(doc.get('convergence_case'))}, split system)", ""]
+        lines += md_table(["step h [ms]", "max NRMSE against the finest run", "observed order"],
+                          [[fmt(1000 * c["step_s"]), fmt(c["error"], ".3e"), fmt(c.get("order"), ".2f")] for c in conv])
+        lines += ["", "First order is expected: FlightDynamics6DOF holds its load inputs over a step."]
+        if (report_dir / "fmu_convergence.png").is_file():
+            lines += ["", "![error against the communication step](fmu_convergence.png)"]
+    t = doc.get("timing") or {}
+    if t:
+        lines += ["", f"Cost ({fmt(t.get('case'))}, {fmt(t.get('simulated_s'))} s of flight, h = "
+                  f"{fmt(1000 * t['step_s'] if isinstance(t.get('step_s'), (int, float)) else None)} ms): split "
+                  f"co-simulation {fmt(t.get('split_cosim_s'))} s (real-time factor {fmt(doc.get('realtime_factor'))}), "
+                  f"CoupledGustROM {fmt(t.get('coupled_cosim_s'))} s, in-process ROM {fmt(t.get('in_process_rom_s'))} s."]
+    return lines
+
+
 # ----------------------------------------------------------------------------------------- entry
 def write_report(out: Path) -> Path:
     """Write ``out/report/index.md`` and its PNG figures from the build output folder ``out``.
@@ -652,7 +699,7 @@ def write_report(out: Path) -> Path:
     eig_fig = plot_eigenvalues(summary, report_dir)
     for section in (section_build(summary), section_validation(summary), section_identification(summary),
                     section_pod(summary, pod_fig), section_rom(summary, eig_fig), section_cost(summary),
-                    section_cases(summary, out, report_dir)):
+                    section_fmus(out, report_dir), section_cases(summary, out, report_dir)):
         lines += section + [""]
     index = report_dir / "index.md"
     index.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")

@@ -94,10 +94,17 @@ class ReducedModel:
                  hold: str = "linear") -> np.ndarray:
         """Outputs (n_t, n_y) for station inputs sampled every ``dt`` (rows: time).
 
-        ``hold``: "linear" (exact for inputs linear between samples) or "zero" (inputs held over
-        each step, as the CoupledGustROM FMU does); :mod:`builder.state_space`.
+        ``hold``: "linear" (exact for inputs linear between samples), "zero" (inputs held over
+        each step) or "rate" (the CoupledGustROM FMU's scheme: the state ξ = z − B′g obeys
+        ξ̇ = A ξ + (B + A B′) g, free of ġ, and g is extrapolated with its rate ġ over each
+        step — second order in Δt); :mod:`builder.state_space`.
         """
-        zs = simulate_states(self.A, np.hstack([self.B, self.B_rate]), np.hstack([g, g_dot]), dt, z0, hold)
+        if hold == "rate":
+            xi0 = None if z0 is None else np.asarray(z0, float) - self.B_rate @ g[0]
+            xs = simulate_states(self.A, self.B + self.A @ self.B_rate, g, dt, xi0, hold, g_dot)
+            zs = xs + g @ self.B_rate.T
+        else:
+            zs = simulate_states(self.A, np.hstack([self.B, self.B_rate]), np.hstack([g, g_dot]), dt, z0, hold)
         return zs @ self.C.T + g @ self.D.T + g_dot @ self.D_rate.T
 
     def frequency_response(self, s: complex, g_hat: np.ndarray) -> np.ndarray:

@@ -46,6 +46,13 @@ MOTION_INPUTS: tuple[tuple[str, str, str], ...] = (
     *((f"motion.omega[{i}]", "rad/s", f"body rate {c} (FlightDynamics6DOF output)")
       for i, c in ((1, "p"), (2, "q"), (3, "r"))),
 )
+#: Motion-rate inputs (FlightDynamics6DOF outputs): they shape the hold of the motion inputs over a
+#: step (``_linear_rom_slave``), with no direct effect on the outputs.
+MOTION_RATE_INPUTS: tuple[tuple[str, str, str], ...] = (
+    *((f"motion.dV_dot[{i}]", "m/s2", f"time rate of motion.dV[{i}] (FlightDynamics6DOF output)") for i in (1, 2, 3)),
+    *((f"motion.omega_dot[{i}]", "rad/s2", f"time rate of motion.omega[{i}] (FlightDynamics6DOF output)")
+      for i in (1, 2, 3)),
+)
 #: Explicit map ROM output name (``builder.aero_rom.OUTPUT_NAMES``) -> (FMU name, SI unit, description).
 OUTPUTS: tuple[tuple[str, str, str, str], ...] = (
     *((f"F{c}", f"aero.F[{i}]", "N", f"perturbation aerodynamic force along body axis {i}, about the CG "
@@ -60,6 +67,7 @@ OUTPUTS: tuple[tuple[str, str, str, str], ...] = (
        "(without the apparent-mass term and the turning of the trim loads)") for i in range(1, 7)),
 )
 MOTION_NAMES = tuple(m[0] for m in MOTION_INPUTS)
+MOTION_RATE_NAMES = tuple(m[0] for m in MOTION_RATE_INPUTS)
 ROM_OUTPUT_NAMES = tuple(o[0] for o in OUTPUTS)
 OUTPUT_NAMES = tuple(o[1] for o in OUTPUTS)
 
@@ -119,6 +127,7 @@ def direct_dependencies(rom: Mapping[str, Any]) -> dict[str, list[str]]:
     return rr.feedthrough_dependencies(OUTPUT_NAMES, d, list(MOTION_NAMES) + w + w_dot)
 
 
-__all__ = ["MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "MOTION_INPUTS", "OUTPUTS", "MOTION_NAMES",
+__all__ = ["MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "MOTION_INPUTS", "MOTION_RATE_INPUTS", "OUTPUTS",
+           "MOTION_NAMES", "MOTION_RATE_NAMES",
            "ROM_OUTPUT_NAMES", "OUTPUT_NAMES", "INPUT_BASES", "added_mass_unit", "gust_input_names",
            "load_npz", "check_aero_rom", "canonical_npz", "direct_dependencies"]

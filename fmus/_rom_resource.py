@@ -1,7 +1,7 @@
 """Linear ROM resources of the ROM FMUs: reading and checks, the CoupledGustROM layout, ZOH stepping.
 
 The generic part (:func:`read_npz`, :func:`check_shapes`, :func:`check_registration`,
-:func:`write_canonical_npz`, :func:`feedthrough_dependencies`, :func:`expm`, :func:`zoh`) serves
+:func:`write_canonical_npz`, :func:`feedthrough_dependencies`, :func:`expm`, :func:`rate_hold`) serves
 both ROM FMUs; the GustROM layout is in ``_aero_rom_resource``. Packed inside the FMU under a unique module name (``<slave module>__rom_resource``) by
 :func:`builder.fmu_export.build_fmu` and imported by :mod:`builder.fmu_export` at build time,
 so it imports only the standard library and numpy (no scipy, no ``builder``).
@@ -17,9 +17,9 @@ state) and the strings of :data:`STRING_KEYS`; it is always read with ``np.load(
 allow_pickle=False)`` and checked by :func:`check_rom` (shapes, finiteness,
 output order, station count).
 
-Discretisation: :func:`zoh` returns Phi = e^{A h} and Gamma = int_0^h e^{A s} ds [B, B'] from
-the matrix exponential of the augmented matrix [[A, B, B'], [0, 0, 0]] h (Van Loan), which is
-exact for inputs held constant over the step. :func:`expm` is Higham's (2005) scaling and
+Discretisation: :func:`rate_hold` returns Phi = e^{A h} and the input matrices for an input
+linear over the step (its value and rate at the step start) from the exponential of an
+augmented matrix (Van Loan), exact for such inputs; a zero rate is the zero-order hold. :func:`expm` is Higham's (2005) scaling and
 squaring with the degree-13 Pade approximant.
 """
 from __future__ import annotations
@@ -262,9 +262,13 @@ def canonical_npz(rom: Mapping[str, Any]) -> bytes:
 
 
 def direct_dependencies(rom: Mapping[str, Any]) -> dict[str, list[str]]:
-    """FMU output name -> gust inputs it depends on directly (nonzero entries of D and D')."""
+    """FMU output name -> gust inputs it depends on directly: nonzero entries of D + C B' and D'.
+
+    (The FMU's state is xi = z - B' g, so g reaches the outputs through D + C B'.)
+    """
     w, w_dot = input_names(str(rom["direction"]), np.shape(rom["D"])[1])
-    return feedthrough_dependencies(FMU_OUTPUT_NAMES, np.hstack([rom["D"], rom["D_rate"]]), w + w_dot)
+    d = np.hstack([np.asarray(rom["D"]) + np.asarray(rom["C"]) @ np.asarray(rom["B_rate"]), rom["D_rate"]])
+    return feedthrough_dependencies(FMU_OUTPUT_NAMES, d, w + w_dot)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -298,38 +302,42 @@ def expm(m: np.ndarray) -> np.ndarray:
     return e
 
 
-def zoh(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(Phi, Gamma) of the exact zero-order-hold discretisation of dz/dt = A z + B v for step h.
+def rate_hold(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Phi, Gamma0, Gamma1) of the exact discretisation of dz/dt = A z + B v for v linear over a step.
 
-    z(t + h) = Phi z(t) + Gamma v for v constant on [t, t + h]; Phi = e^{A h},
-    Gamma = int_0^h e^{A s} ds B, both blocks of expm([[A, B], [0, 0]] h).
+    z(t + h) = Phi z(t) + Gamma0 v(t) + Gamma1 h v_dot for v(t + s) = v(t) + v_dot s on [0, h];
+    Phi = e^{A h}, Gamma0 = int_0^h e^{A (h - s)} ds B, Gamma1 = int_0^h e^{A (h - s)} s/h ds B,
+    blocks of expm([[A h, B h, 0], [0, 0, I], [0, 0, 0]]) (Van Loan 1978). v_dot = 0 is the
+    zero-order hold.
     """
     r, m = a.shape[0], b.shape[1]
-    big = np.zeros((r + m, r + m))
+    big = np.zeros((r + 2 * m, r + 2 * m))
     big[:r, :r] = a * h
-    big[:r, r:] = b * h
+    big[:r, r:r + m] = b * h
+    big[r:r + m, r + m:] = np.eye(m)
     e = expm(big)
-    return np.ascontiguousarray(e[:r, :r]), np.ascontiguousarray(e[:r, r:])
+    return (np.ascontiguousarray(e[:r, :r]), np.ascontiguousarray(e[:r, r:r + m]),
+            np.ascontiguousarray(e[:r, r + m:]))
 
 
-class ZohCache:
-    """(Phi, Gamma) of :func:`zoh` for dz/dt = A z + B v, kept per distinct step size (at most ``size``)."""
+class HoldCache:
+    """The matrices of :func:`rate_hold` for dz/dt = A z + B v, kept per distinct step size (at most ``size``)."""
 
     def __init__(self, a: np.ndarray, b: np.ndarray, size: int = 16) -> None:
         self.a, self.b, self.size = a, b, size
-        self.pairs: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self.steps: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def get(self, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """The pair for step h; raises OverflowError if the discretisation is not finite."""
-        pair = self.pairs.get(h)
-        if pair is None:
-            pair = zoh(self.a, self.b, h)
-            if not (np.all(np.isfinite(pair[0])) and np.all(np.isfinite(pair[1]))):
+    def get(self, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Phi, Gamma0, Gamma1) for step h; raises OverflowError if the discretisation is not finite."""
+        mats = self.steps.get(h)
+        if mats is None:
+            mats = rate_hold(self.a, self.b, h)
+            if not all(np.all(np.isfinite(m)) for m in mats):
                 raise OverflowError(f"the discretisation for step {h!r} s overflows")
-            if len(self.pairs) >= self.size:
-                self.pairs.clear()
-            self.pairs[h] = pair
-        return pair
+            if len(self.steps) >= self.size:
+                self.steps.clear()
+            self.steps[h] = mats
+        return mats
 
 
 def first_non_finite(values: np.ndarray) -> Optional[int]:
@@ -338,8 +346,8 @@ def first_non_finite(values: np.ndarray) -> Optional[int]:
     return int(bad[0]) if bad.size else None
 
 
-__all__ = ["ZohCache", "first_non_finite", "MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "OUTPUTS",
+__all__ = ["HoldCache", "first_non_finite", "MATRIX_KEYS", "STRING_KEYS", "RESOURCE_NAME", "OUTPUTS",
            "ROM_OUTPUT_NAMES", "FMU_OUTPUT_NAMES", "INITIAL_PARAMETERS", "GAF_UNIT", "INPUT_BASES",
            "RomResourceError", "input_names", "sha256_file", "read_npz", "square_order", "station_count",
            "check_shapes", "check_registration", "write_canonical_npz", "feedthrough_dependencies", "load_npz",
-           "check_rom", "canonical_npz", "direct_dependencies", "expm", "zoh"]
+           "check_rom", "canonical_npz", "direct_dependencies", "expm", "rate_hold"]

@@ -22,13 +22,15 @@ initial.psi`` (a rigid-body displacement chi0 of the trimmed aircraft in stabili
 zero, air at rest; default 0) give z(0) = Z0 chi0 with Z0 the ROM's oblique projection of the
 six unit displacements (``builder.rom.ReducedModel.initial_state``).
 
-Time stepping (``_linear_rom_slave``): zero-order hold. fmi2DoStep(t, h) holds the inputs set
-for time t, v_n = (g(t), g_dot(t)), constant over [t, t + h] and advances the state exactly,
-z_{n+1} = Phi z_n + Gamma v_n with Phi = e^{A h} and Gamma = int_0^h e^{A s} ds [B, B'] (cached
-per distinct h). The outputs y = C z + D g + D' g_dot have direct feedthrough (declared in
-ModelStructure from the nonzero entries of D and D'). fmi2Reset returns to z(0). Compared with
-the exact first-order hold of ``ReducedModel.simulate`` for sampled inputs the scheme is
-first-order accurate in h; with ``hold="zero"`` ``ReducedModel.simulate`` is the same scheme.
+Time stepping (``_linear_rom_slave``): the slave integrates xi = z - B' g, which obeys
+dxi/dt = A xi + (B + A B') g (integration by parts removes g_dot from the state equation), with
+outputs y = C xi + (D + C B') g + D' g_dot. fmi2DoStep(t, h) extrapolates g over the step with
+its rate g_dot(t) (the GustGenerator's analytic rate) and advances xi exactly for that input
+(matrix exponential, cached per distinct h): exact for a gust linear over the step, second
+order in h for a smooth one. A jump of g set between steps acts as the impulse of g_dot it
+implies (z = xi + B' g jumps by B' dg). The outputs have direct feedthrough (declared in
+ModelStructure from the nonzero entries of D and D'). fmi2Reset returns to z(0).
+``ReducedModel.simulate(..., hold="rate")`` is the same scheme in process.
 
 The ROM matrices travel as ``resources/coupled_rom.npz`` (read with ``allow_pickle=False``).
 At instantiation the slave checks the SHA-256 the builder wrote into the options, the shapes
@@ -71,6 +73,12 @@ class CoupledGustROM(Fmi2Slave):
     def input_variables(self) -> list[lrs.Variable]:
         return self.gust_input_variables()
 
+    def n_state_inputs(self) -> int:
+        return self.n
+
+    def rate_inputs(self) -> dict[str, str]:
+        return dict(zip(self.w_names, self.w_dot_names))
+
     def output_variables(self) -> list[lrs.Variable]:
         return [o[1:] for o in rr.OUTPUTS]
 
@@ -82,8 +90,10 @@ class CoupledGustROM(Fmi2Slave):
     def read_model(self, path: str) -> dict[str, np.ndarray]:
         rom = rr.check_rom(rr.load_npz(path), n_stations=self.n, station_x=self.station_x,
                            direction=self.direction)
-        return {"A": rom["A"], "B_s": np.hstack([rom["B"], rom["B_rate"]]), "C": rom["C"],
-                "D": np.hstack([rom["D"], rom["D_rate"]]), "Z0": rom["Z0"]}
+        # the internal state xi = z - B' g obeys dxi/dt = A xi + (B + A B') g (module docstring)
+        a, b_rate = rom["A"], rom["B_rate"]
+        return {"A": a, "B_s": rom["B"] + a @ b_rate, "C": rom["C"],
+                "D": np.hstack([rom["D"] + rom["C"] @ b_rate, rom["D_rate"]]), "Z0": rom["Z0"], "E": b_rate}
 
     def check_parameters(self) -> None:
         super().check_parameters()
@@ -92,4 +102,4 @@ class CoupledGustROM(Fmi2Slave):
 
     def initial_state(self) -> np.ndarray:
         chi0 = np.array([self.values[name] for name, _, _ in rr.INITIAL_PARAMETERS])
-        return self.model["Z0"] @ chi0
+        return self.model["Z0"] @ chi0 - self.model["E"] @ self.u[:self.n]

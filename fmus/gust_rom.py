@@ -5,7 +5,8 @@ Model (:class:`builder.aero_rom.AeroReducedModel`, real coordinates)::
     dz/dt = A z + B_motion a + B g,      y = C z + D_motion a + D g + D_rate g_dot,
 
 with a = (motion.dV[1..3], motion.omega[1..3]) the relative-wind perturbation at the CG (m/s)
-and the body rates (rad/s) — the FlightDynamics6DOF outputs of the same names —, g the gust
+and the body rates (rad/s) — the FlightDynamics6DOF outputs of the same names, as are their
+rates ``motion.dV_dot``, ``motion.omega_dot`` —, g the gust
 velocity at the n_g gust stations (``gust.w[i]``, body z down: an up-gust is negative;
 ``gust.v[i]`` for a lateral ROM) and g_dot its rate (``gust.w_dot[i]``) — the GustGenerator
 outputs of the same names. The outputs y are the body-axis aerodynamic force and moment
@@ -21,11 +22,13 @@ positive; set GustGenerator's ``station.x[i]`` to these) and ``added_mass[i,j]``
 apparent-mass matrix M_add of the ROM, informational: copy it to FlightDynamics6DOF's
 parameters of the same names).
 
-Time stepping (``_linear_rom_slave``): zero-order hold, exact for the held inputs;
-fmi2DoStep(t, h) holds v_n = (a(t), g(t)) and advances z_{n+1} = Phi z_n + Gamma v_n with
-Phi = e^{A h}, Gamma = int_0^h e^{A s} ds [B_motion, B]. The outputs have direct feedthrough
-from all inputs (declared from the nonzero entries of D_motion, D and D_rate). The state
-starts at z = 0; fmi2Reset returns to it.
+Time stepping (``_linear_rom_slave``): fmi2DoStep(t, h) extrapolates a and g over the step with
+their rates — the inputs ``motion.dV_dot[1..3]``, ``motion.omega_dot[1..3]`` (FlightDynamics6DOF
+outputs of the same names; leave them 0 for a zero-order hold of the motion) and
+``gust.w_dot[i]`` — and advances the state exactly for that input (matrix exponential). The
+outputs have direct feedthrough from a, g and g_dot (declared from the nonzero entries of
+D_motion, D and D_rate), none from the motion rates. The state starts at z = 0; fmi2Reset
+returns to it.
 
 The matrices travel as ``resources/gust_rom.npz`` (read with ``allow_pickle=False``), checked
 at instantiation (SHA-256, shapes, finiteness, output order, order, n_g, direction and station
@@ -67,7 +70,13 @@ class GustROM(Fmi2Slave):
     default_resource = ar.RESOURCE_NAME
 
     def input_variables(self) -> list[lrs.Variable]:
-        return list(ar.MOTION_INPUTS) + self.gust_input_variables()
+        return list(ar.MOTION_INPUTS) + self.gust_input_variables() + list(ar.MOTION_RATE_INPUTS)
+
+    def n_state_inputs(self) -> int:
+        return 6 + self.n
+
+    def rate_inputs(self) -> dict[str, str]:
+        return {**dict(zip(ar.MOTION_NAMES, ar.MOTION_RATE_NAMES)), **dict(zip(self.w_names, self.w_dot_names))}
 
     def output_variables(self) -> list[lrs.Variable]:
         return [o[1:] for o in ar.OUTPUTS]
@@ -88,7 +97,8 @@ class GustROM(Fmi2Slave):
         rom = ar.check_aero_rom(ar.load_npz(path), n_stations=self.n, station_x=self.station_x,
                                 direction=self.direction, order=None if order is None else int(order))
         return {"A": rom["A"], "B_s": np.hstack([rom["B_motion"], rom["B"]]), "C": rom["C"],
-                "D": np.hstack([rom["D_motion"], rom["D"], rom["D_rate"]]), "added_mass": rom["added_mass"]}
+                "D": np.hstack([rom["D_motion"], rom["D"], rom["D_rate"], np.zeros((rom["C"].shape[0], 6))]),
+                "added_mass": rom["added_mass"]}
 
     def _added_mass(self, i: int, j: int) -> float:
         return float(self.model["added_mass"][i, j]) if self.model is not None else 0.0

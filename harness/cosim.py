@@ -5,26 +5,32 @@ equal names: GustGenerator ``gust.w[i]`` → GustROM ``gust.w[i]``, FlightDynami
 ``motion.dV[j]`` → GustROM, GustROM ``aero.F[j]`` → FlightDynamics6DOF). The communication
 step h is fixed; inputs are held constant over a step (zero-order hold). Two calling orders:
 
-At every communication point the inputs are refreshed in *dependency order*
-(:func:`dependency_order`): a slave with direct feedthrough from inputs to connected outputs
-(GustROM's loads; FlightDynamics6DOF's ``loads``/``load_factor``) gets its inputs before the
-slaves it feeds read them, so the recorded outputs at t_n are consistent with the inputs at t_n.
+At every communication point the connections are copied in *dependency order*
+(:func:`refresh_levels`): an output with direct feedthrough (GustROM's loads from the motion
+and the gust; FlightDynamics6DOF's accelerations ``motion.dV_dot``, ``loads`` from the loads)
+is read only after the inputs it depends on are set, so the recorded outputs at t_n are
+consistent with the inputs at t_n.
 
-``jacobi``
+``jacobi`` (default)
     The inputs of every slave are set from the outputs at t_n (refresh); the results at t_n are
-    recorded; then every slave steps over [t_n, t_n + h] (``fmi2DoStep``) with those held
-    inputs. All slaves see inputs from t_n: the steps could run in parallel.
+    recorded; then every slave steps over [t_n, t_n + h] (``fmi2DoStep``) with the inputs of
+    t_n. All slaves see inputs from t_n — the steps could run in parallel — which is what the
+    ROM FMUs' rate hold expects: they extrapolate an input from t_n with its rate (its value
+    at t_{n+1} would lead by a step).
 
-``gauss-seidel`` (default)
+``gauss-seidel``
     The slaves step one after the other in ``order``; before its step, a slave's inputs are set
     from the latest outputs of its sources — at t_{n+1} for a source that has already stepped,
     at t_n otherwise. With the order GustGenerator, FlightDynamics6DOF, GustROM the 6-DOF block
-    flies [t_n, t_{n+1}] with the loads of t_n and the aerodynamic ROM with the gust and the
-    motion of t_{n+1}. After the last slave has stepped the inputs are refreshed once more, so
-    that feedthrough outputs recorded at t_{n+1} see inputs of t_{n+1}.
+    flies [t_n, t_{n+1}] with the loads of t_n and the aerodynamic ROM starts from the gust and
+    the motion of t_{n+1} (a backward hold: right for zero-order-hold slaves, a one-step lead
+    for the ROM FMUs' rate hold — on the coarse aircraft's H = 9 m gust it costs 3.5 % of the
+    M_y peak at h = 2 ms against 0.05 % with Jacobi). After the last slave has stepped the
+    inputs are refreshed once more, so that feedthrough outputs recorded at t_{n+1} see inputs
+    of t_{n+1}.
 
-Both are first-order accurate in h for a coupled system (the held inputs lag or lead by up to
-one step); :mod:`harness.validate` measures the order.
+Coupled through FlightDynamics6DOF, whose load inputs are held over a step, both are
+first-order accurate in h; :mod:`harness.validate` measures the order.
 
 fmpy pitfalls handled here: each instance gets its own logger callback object, kept alive
 for the life of the process (fmpy's native logger proxy keeps a global pointer to the latest
@@ -94,7 +100,8 @@ class Slave:
         self.vr = {n: v.valueReference for n, v in self.variables.items()}
         ports = fmu_ports(fmu)
         self.inputs, self.outputs = list(ports.inputs), list(ports.outputs)
-        self.feedthrough = {u.variable.name for u in self.md.outputs if u.dependencies}
+        self.output_dependencies = {u.variable.name: tuple(d.name for d in (u.dependencies or ()))
+                                    for u in self.md.outputs}
         self.messages: list[tuple[int, str]] = []
         self.instance = FMU2Slave(guid=self.md.guid, unzipDirectory=extracted(fmu),
                                   modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
@@ -206,24 +213,32 @@ def connect_by_name(slaves: Mapping[str, Slave | Ports]) -> list[Connection]:
     return out
 
 
-def dependency_order(slaves: Mapping[str, Slave], connections: Sequence[Connection], order: Sequence[str]) -> list[str]:
-    """Slaves ordered so that a slave whose connected output has direct feedthrough comes before its targets.
+def refresh_levels(slaves: Mapping[str, Slave], connections: Sequence[Connection]) -> list[list[Connection]]:
+    """Connections grouped in the order they must be copied for consistent outputs at one instant.
 
-    Setting inputs in this order at a communication point makes every output consistent with
-    the inputs of that point; ties keep ``order``. A cycle of feedthrough connections (an
-    algebraic loop, which a fixed-step master cannot resolve) raises ValueError.
+    A connection from an output with direct feedthrough (its declared dependencies) must wait
+    for the connections that set those inputs: level(c) = 1 + max level of the connections
+    feeding the inputs c's output depends on (0 if none). A cycle — an algebraic loop a
+    fixed-step master cannot resolve — raises ValueError naming the connections.
     """
-    after: dict[str, set[str]] = {n: set() for n in order}
+    feeding = {(c.target, c.input): c for c in connections}
+    level: dict[Connection, int] = {}
+
+    def depth(c: Connection, path: tuple) -> int:
+        if c in level:
+            return level[c]
+        if c in path:
+            loop = " -> ".join(f"{x.source}.{x.output}" for x in path[path.index(c):])
+            raise ValueError(f"algebraic loop through direct feedthrough: {loop}")
+        deps = slaves[c.source].output_dependencies.get(c.output, ())
+        below = [feeding[(c.source, d)] for d in deps if (c.source, d) in feeding]
+        level[c] = 1 + max((depth(b, path + (c,)) for b in below), default=-1)
+        return level[c]
+
     for c in connections:
-        if c.output in slaves[c.source].feedthrough:
-            after[c.target].add(c.source)
-    done: list[str] = []
-    while len(done) < len(order):
-        ready = [n for n in order if n not in done and after[n] <= set(done)]
-        if not ready:
-            raise ValueError(f"algebraic loop through direct feedthrough among {sorted(set(order) - set(done))}")
-        done.append(ready[0])
-    return done
+        depth(c, ())
+    n = 1 + max(level.values(), default=-1)
+    return [[c for c in connections if level[c] == k] for k in range(n)]
 
 
 @dataclass
@@ -242,22 +257,23 @@ class Master:
     """Fixed-step master over named slaves (module docstring for the two calling orders)."""
 
     def __init__(self, slaves: Mapping[str, Slave], connections: Sequence[Connection], order: Sequence[str],
-                 scheme: str = "gauss-seidel") -> None:
+                 scheme: str = "jacobi") -> None:
         if scheme not in SCHEMES:
             raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
         if sorted(order) != sorted(slaves):
             raise ValueError(f"order {list(order)} must name every slave {sorted(slaves)} once")
         self.slaves, self.order, self.scheme = dict(slaves), list(order), scheme
-        self.refresh_order = dependency_order(self.slaves, connections, self.order)
-        self.links: dict[str, list[tuple[Slave, list[int], list[int]]]] = {}
-        for target in self.order:
-            groups: dict[str, tuple[list[int], list[int]]] = {}
-            for c in connections:
-                if c.target == target:
-                    src_refs, dst_refs = groups.setdefault(c.source, ([], []))
-                    src_refs.append(self.slaves[c.source].vr[c.output])
-                    dst_refs.append(self.slaves[target].vr[c.input])
-            self.links[target] = [(self.slaves[s], a, b) for s, (a, b) in groups.items()]
+        self.links = {target: self._transfers([c for c in connections if c.target == target]) for target in self.order}
+        self.levels = [self._transfers(level) for level in refresh_levels(self.slaves, connections)]
+
+    def _transfers(self, connections: Sequence[Connection]) -> list[tuple[Slave, list[int], Slave, list[int]]]:
+        """The connections as vectorised copies: (source, output refs, target, input refs) per slave pair."""
+        groups: dict[tuple[str, str], tuple[list[int], list[int]]] = {}
+        for c in connections:
+            src_refs, dst_refs = groups.setdefault((c.source, c.target), ([], []))
+            src_refs.append(self.slaves[c.source].vr[c.output])
+            dst_refs.append(self.slaves[c.target].vr[c.input])
+        return [(self.slaves[s], a, self.slaves[t], b) for (s, t), (a, b) in groups.items()]
 
     def __enter__(self) -> "Master":
         return self
@@ -270,16 +286,18 @@ class Master:
             s.close()
 
     def refresh(self) -> None:
-        """Set every slave's inputs from the current outputs, sources with feedthrough first."""
-        for name in self.refresh_order:
-            self.update_inputs(name)
+        """Copy every connection, level by level (:func:`refresh_levels`): consistent outputs at this instant."""
+        for level in self.levels:
+            self._copy(level)
 
     def update_inputs(self, target: str) -> None:
         """Set the inputs of ``target`` from the current outputs of its sources."""
-        dst = self.slaves[target]
-        for src, src_refs, dst_refs in self.links[target]:
-            values = src.get_reals(src_refs)
-            dst.call("setReal", dst.instance.setReal, dst_refs, values)
+        self._copy(self.links[target])
+
+    @staticmethod
+    def _copy(transfers) -> None:
+        for src, src_refs, dst, dst_refs in transfers:
+            dst.call("setReal", dst.instance.setReal, dst_refs, src.get_reals(src_refs))
 
     def run(self, start_values: Mapping[str, Mapping[str, float]], t_end: float, h: float,
             record: Sequence[tuple[str, str]], t0: float = 0.0) -> Result:

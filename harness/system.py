@@ -129,7 +129,7 @@ class GustSystem:
                 values["CoupledGustROM"] = {f"initial.{k}": v for k, v in case.initial.items()}
         return values
 
-    def open(self, system: str, case: Case, scheme: str = "gauss-seidel") -> Master:
+    def open(self, system: str, case: Case, scheme: str = "jacobi") -> Master:
         """A master over fresh instances of the system's FMUs, connected by name."""
         names = self.members(system, case)
         slaves: dict[str, Slave] = {}
@@ -147,7 +147,7 @@ class GustSystem:
         return connect_by_name({n: fmu_ports(self.fmus[n]) for n in self.members(system, case)})
 
     # -- running ------------------------------------------------------------------------------
-    def run(self, system: str, case: Case, h: float | None = None, scheme: str = "gauss-seidel",
+    def run(self, system: str, case: Case, h: float | None = None, scheme: str = "jacobi",
             t_end: float | None = None) -> tuple[Trace, Result]:
         """Co-simulate ``case`` with communication step h (default: the reference's dt)."""
         h = case.dt if h is None else h

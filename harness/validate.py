@@ -17,9 +17,10 @@ Also:
   order log2(e(2h)/e(h)) — first order is expected (inputs held over a step); gated on a
   decreasing error with observed order ≥ :data:`MIN_ORDER`;
 * the SSP file ``OUT/system.ssp`` (:func:`harness.system.write_system_ssp`) run through fmpy's
-  ``simulate_ssp`` (Jacobi) against the harness's own Jacobi run of the same system;
+  ``simulate_ssp`` (Jacobi) against the harness's own Jacobi run of the same system, both at
+  a quarter of the default step (:data:`SSP_STEP_DIVISOR`);
 * the real-time factor of the split co-simulation at the default step and the time of the
-  in-process ROM (the build's combined ROM, ``builder.state_space``) on the same case.
+  in-process ROM on the same case (:func:`harness.benchmark_cosim.measure`, one run each).
 
 Writes ``OUT/validation.json`` (the JSON of ``--json``) and figures into ``OUT/report/``,
 then rewrites the report index (:func:`builder.report.write_report`, which adds the
@@ -28,7 +29,6 @@ validation section). :func:`main` returns 1 when a gated check fails.
 from __future__ import annotations
 
 import json
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -47,6 +47,12 @@ CONVERGENCE_REFERENCE_STEP = 0.00025
 CONVERGENCE_T_END = 2.0          #: s of the convergence runs (the gust has passed, the response peaked)
 MIN_ORDER = 0.8
 SSP_CASE = "gust_H58"
+TIMING_CASE = "gust_H58"
+#: fmpy's SSP master copies outputs only after all slaves stepped, so a feedthrough output
+#: (GustROM's loads) reaches FlightDynamics6DOF one step late (peak-time shift ≈ 2 h); both runs
+#: of the SSP check therefore use h / SSP_STEP_DIVISOR, where that lag is small.
+SSP_STEP_DIVISOR = 4
+SSP_T_END = 3.0                  #: s of flight in the SSP check (the H = 58 m gust has passed, the loads peaked)
 
 
 @dataclass
@@ -90,7 +96,7 @@ def validate_cases(gs: GustSystem, progress=None) -> tuple[list[dict], dict[str,
 
 def convergence_study(gs: GustSystem, steps: Sequence[float] = CONVERGENCE_STEPS,
                       reference_step: float = CONVERGENCE_REFERENCE_STEP, t_end: float = CONVERGENCE_T_END,
-                      scheme: str = "gauss-seidel") -> list[dict]:
+                      scheme: str = "jacobi") -> list[dict]:
     """[{step_s, error, order}]: max over the quantities of NRMSE against the finest run (module doc)."""
     case = gs.case(CONVERGENCE_CASE)
     ref, _ = gs.run("split", case, reference_step, scheme, t_end)
@@ -120,8 +126,9 @@ def ssp_check(gs: GustSystem, ssp: Path) -> list[dict]:
     from .ssp import simulate_ssp_file
 
     case = gs.case(SSP_CASE)
-    fmpy_run = simulate_ssp_file(ssp)
-    mine, result = gs.run("split", case, scheme="jacobi", t_end=float(fmpy_run["time"][-1]))
+    h = case.dt / SSP_STEP_DIVISOR
+    fmpy_run = simulate_ssp_file(ssp, stop_time=min(case.t_end, SSP_T_END), step_size=h)
+    mine, result = gs.run("split", case, h=h, scheme="jacobi", t_end=float(fmpy_run["time"][-1]))
     rows = []
     for q, path in (("Fz", "FlightDynamics6DOF.loads.F[3]"), ("My", "FlightDynamics6DOF.loads.M[2]")):
         if path not in fmpy_run:
@@ -132,13 +139,6 @@ def ssp_check(gs: GustSystem, ssp: Path) -> list[dict]:
         rows.append({"case": case.name, "comparison": "SSP vs harness", "quantity": q, **m, "tolerance": tol,
                      "gated": True, "passed": bool(m["nrmse"] <= tol and m["peak_rel_error"] <= tol)})
     return rows
-
-
-def in_process_rom_seconds(gs: GustSystem, case: Case) -> float:
-    """Seconds of the build's combined ROM in process (exact ZOH stepping, outputs included) on ``case``."""
-    start = time.perf_counter()
-    in_process_rom_outputs(gs, case)
-    return time.perf_counter() - start
 
 
 def in_process_rom_outputs(gs: GustSystem, case: Case) -> np.ndarray:
@@ -166,20 +166,15 @@ def run_validation(out: Path, *, convergence: bool = True, plots: bool = True) -
     ssp = write_system_ssp(gs, out / "system.ssp")
     rows += ssp_check(gs, ssp)
     conv = convergence_study(gs) if convergence else []
-    timing_case = gs.case(SSP_CASE)
-    split_wall = runs[timing_case.name]["split"].wall_s
-    coupled_wall = runs[timing_case.name]["coupled"].wall_s
-    rom_s = in_process_rom_seconds(gs, timing_case)
+    from .benchmark_cosim import measure
+    timing = measure(gs, TIMING_CASE, repeat=1)
     doc = {
         "cases": rows,
         "convergence": conv,
         "convergence_case": CONVERGENCE_CASE if convergence else None,
         "convergence_passed": convergence_passed(conv) if conv else None,
-        "realtime_factor": timing_case.t_end / split_wall,
-        "timing": {"case": timing_case.name, "simulated_s": timing_case.t_end, "step_s": timing_case.dt,
-                   "split_cosim_s": split_wall, "coupled_cosim_s": coupled_wall,
-                   "coupled_realtime_factor": timing_case.t_end / coupled_wall, "in_process_rom_s": rom_s,
-                   "cosim_over_in_process": split_wall / rom_s},
+        "realtime_factor": timing["realtime_factor"],
+        "timing": timing,
         "tolerances": TOLERANCES,
         "passed": passed(rows, conv),
     }

@@ -123,26 +123,30 @@ class Pool:
         self.release(drv)
 
 
-def zoh_reference(a: np.ndarray, b_s: np.ndarray, c: np.ndarray, d: np.ndarray, u: np.ndarray,
-                  h: float) -> np.ndarray:
-    """y_n = C z_n + D u_n of dz/dt = A z + B_s u_s with inputs held on each step (SciPy expm)."""
-    import scipy.linalg as la
+def rate_hold_reference(a: np.ndarray, b_s: np.ndarray, c: np.ndarray, d: np.ndarray, u: np.ndarray,
+                        u_rate: np.ndarray, h: float) -> np.ndarray:
+    """y_n = C z_n + D u_n of dz/dt = A z + B_s u_s, u_s extrapolated with its rate over each step.
 
-    r, m = a.shape[0], b_s.shape[1]
-    big = np.zeros((r + m, r + m))
-    big[:r, :r], big[:r, r:] = a * h, b_s * h
-    e = la.expm(big)
-    phi, gam = e[:r, :r], e[:r, r:]
-    z = np.zeros(r)
-    zs = np.empty((len(u), r))
-    for n in range(len(u)):
-        zs[n] = z
-        z = phi @ z + gam @ u[n, :m]
+    In-process reference (``builder.state_space``, SciPy expm) of the ROM FMUs' scheme; ``u_rate``
+    (n_t, n_s) are the rates of the state-driving inputs u[:, :n_s] (zeros: zero-order hold).
+    """
+    from builder.state_space import simulate_states
+
+    ns = b_s.shape[1]
+    zs = simulate_states(a, b_s, u[:, :ns], h, hold="rate", v_rate=u_rate)
     return zs @ c.T + u @ d.T
 
 
+def coupled_rom_reference(m, g: np.ndarray, g_dot: np.ndarray, h: float) -> np.ndarray:
+    """CoupledGustROM's scheme in process for ROM matrices ``m`` (dict): xi = z − B' g driven by g,
+    extrapolated with g_dot over each step (``fmus/coupled_rom.py``)."""
+    a, b_rate = m["A"], m["B_rate"]
+    return rate_hold_reference(a, m["B"] + a @ b_rate, m["C"], np.hstack([m["D"] + m["C"] @ b_rate, m["D_rate"]]),
+                               np.hstack([g, g_dot]), g_dot, h)
+
+
 def run_held(drv: Driver, inputs: list[str], outputs: list[str], u: np.ndarray, h: float) -> np.ndarray:
-    """Set the inputs for t_n, read the outputs at t_n, step to t_n + h (inputs held over the step)."""
+    """Set the inputs for t_n, read the outputs at t_n, step to t_n + h."""
     vr_in = [drv.vr[n] for n in inputs]
     vr_out = [drv.vr[n] for n in outputs]
     y = np.empty((len(u), len(outputs)))

@@ -12,8 +12,9 @@ import pytest
 import scipy.linalg as la
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from fmu_driver import Driver, Pool, max_rel_error, run_held, zoh_reference
+from fmu_driver import Driver, Pool, coupled_rom_reference, max_rel_error, run_held
 
+from builder.state_space import hold_discretisation
 from builder.fmu_export import FmuExportError, build_coupled_rom, build_gust_generator
 from builder.gust_stations import gust_stations
 from builder.identification import identify
@@ -62,12 +63,6 @@ def small_rom(seed: int = 3) -> dict:
             "C": rng.standard_normal((NY, R)), "D": d, "D_rate": d_rate, "Z0": rng.standard_normal((R, 6)),
             "station_x": np.array([12.0, 3.5, -6.0, -25.0]), "output_names": ROM_OUTPUTS,
             "labels": [f"mode {i}" for i in range(R)], "direction": "vertical", "variant": "combined"}
-
-
-def zoh(m: dict, g: np.ndarray, g_dot: np.ndarray, h: float) -> np.ndarray:
-    """In-process ZOH reference (scipy expm): y_n = C z_n + D g_n + D' g_dot_n, inputs held on each step."""
-    return zoh_reference(m["A"], np.hstack([m["B"], m["B_rate"]]), m["C"], np.hstack([m["D"], m["D_rate"]]),
-                         np.hstack([g, g_dot]), h)
 
 
 def run_fmu(drv: Driver, g: np.ndarray, g_dot: np.ndarray, h: float, ng: int) -> np.ndarray:
@@ -158,9 +153,9 @@ def test_model_description_validates_with_units_and_dependencies(small) -> None:
         assert var[f"station.x[{i}]"].causality == "calculatedParameter"
         assert var[f"station.x[{i}]"].variability == "fixed"
     deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
-    for name in FMU_OUTPUTS[:12]:  # no feedthrough: the state carries the motion
-        assert deps[name] == []
-    for name in FMU_OUTPUTS[12:]:  # feedthrough through D and D'
+    for name in FMU_OUTPUTS[:12]:  # D = D' = 0 for the motion: g reaches it through C B' (state xi = z - B' g)
+        assert deps[name] == sorted(w)
+    for name in FMU_OUTPUTS[12:]:  # feedthrough through D + C B' and D'
         assert deps[name] == sorted(w + wd)
     root = ET.fromstring(zip_entry(fmu, "modelDescription.xml"))
     gaf_unit = [u for u in root.iter("Unit") if u.get("name") == rr.GAF_UNIT][0]
@@ -195,7 +190,7 @@ def test_reproducible_bytes_and_canonical_resource(small, tmp_path) -> None:
     assert changed.read_bytes() != fmu.read_bytes()
 
 
-def test_zoh_matches_expm_reference_to_1e9(small) -> None:
+def test_steps_match_the_expm_reference_to_1e9(small) -> None:
     m, _, _, unz, md = small
     rng = np.random.default_rng(7)
     h, n = 0.02, 250
@@ -204,7 +199,7 @@ def test_zoh_matches_expm_reference_to_1e9(small) -> None:
     drv.init()
     y = run_fmu(drv, g, gd, h, NG)
     POOL.close(drv)
-    ref = zoh(m, g, gd, h)
+    ref = coupled_rom_reference(m, g, gd, h)
     assert rel_error(y, ref) < 1e-9
 
 
@@ -215,18 +210,16 @@ def test_variable_step_sizes_are_exact(small) -> None:
     steps = [0.01, 0.03, 0.01, 0.2, 0.03] * 8
     vr_in = [drv.vr[f"gust.w[{i}]"] for i in range(1, NG + 1)] + [drv.vr[f"gust.w_dot[{i}]"] for i in range(1, NG + 1)]
     rng = np.random.default_rng(11)
-    z, t = np.zeros(R), 0.0
-    bb = np.hstack([m["B"], m["B_rate"]])
+    xi, t = np.zeros(R), 0.0            # xi = z - B' g (the FMU's state, module docstring)
+    b_xi = m["B"] + m["A"] @ m["B_rate"]
     for h in steps:
         v = rng.standard_normal(2 * NG)
         drv.fmu.setReal(vr_in, list(v))
         drv.fmu.doStep(t, h)
         t += h
-        big = np.zeros((R + 2 * NG, R + 2 * NG))
-        big[:R, :R], big[:R, R:] = m["A"] * h, bb * h
-        e = la.expm(big)
-        z = e[:R, :R] @ z + e[:R, R:] @ v
-        expected = m["C"] @ z + m["D"] @ v[:NG] + m["D_rate"] @ v[NG:]
+        phi, gam0, gam1 = hold_discretisation(m["A"], b_xi, h)
+        xi = phi @ xi + gam0 @ v[:NG] + gam1 @ (h * v[NG:])
+        expected = m["C"] @ (xi + m["B_rate"] @ v[:NG]) + m["D"] @ v[:NG] + m["D_rate"] @ v[NG:]
         np.testing.assert_allclose(drv.get(FMU_OUTPUTS), expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
     POOL.close(drv)
 
@@ -238,14 +231,16 @@ def test_outputs_have_direct_feedthrough(small) -> None:
     drv.set("gust.w[1]", 2.0)
     drv.fmu.doStep(0.0, 0.1)
     y1 = drv.get(FMU_OUTPUTS)
-    drv.set("gust.w[1]", 0.0)  # new input without a step: only the D g part changes
+    drv.set("gust.w[1]", 0.0)  # a jump of g without a step: D g and the jump B' dg of z = xi + B' g
     y2 = drv.get(FMU_OUTPUTS)
-    np.testing.assert_allclose(y1 - y2, 2.0 * m["D"][:, 0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(y1 - y2, 2.0 * (m["D"][:, 0] + m["C"] @ m["B_rate"][:, 0]), rtol=1e-12, atol=1e-12)
+    drv.set("gust.w_dot[2]", 3.0)  # the rate enters the outputs through D' only
+    np.testing.assert_allclose(drv.get(FMU_OUTPUTS) - y2, 3.0 * m["D_rate"][:, 1], rtol=1e-12, atol=1e-12)
     POOL.close(drv)
 
 
 def test_real_rom_matches_the_in_process_rom_to_1e9(real) -> None:
-    """fmpy run of the real ROM against ReducedModel.simulate(hold="zero") with the same held inputs."""
+    """fmpy run of the real ROM against ReducedModel.simulate(hold="rate") with the same inputs."""
     rom, m, fmu, unz, md, fom = real
     assert validate_fmu(str(fmu)) == []
     ng = rom.B.shape[1]
@@ -257,8 +252,8 @@ def test_real_rom_matches_the_in_process_rom_to_1e9(real) -> None:
     drv.init()
     y = run_fmu(drv, g, gd, h, ng)
     POOL.close(drv)
-    assert rel_error(y, rom.simulate(g, gd, h, hold="zero"), LONGITUDINAL) < 1e-9
-    assert rel_error(y, zoh(m, g, gd, h), LONGITUDINAL) < 1e-9
+    assert rel_error(y, rom.simulate(g, gd, h, hold="rate"), LONGITUDINAL) < 1e-9
+    assert rel_error(y, coupled_rom_reference(m, g, gd, h), LONGITUDINAL) < 1e-9
     assert np.max(np.abs(y[:, FMU_OUTPUTS.index("load_factor")])) > 1e-3  # a real response
 
 
@@ -274,7 +269,7 @@ def test_initial_disturbance_parameters_match_the_in_process_rom(real) -> None:
     drv.init({"initial.theta": chi[4]})
     y = run_fmu(drv, zero, zero, h, ng)
     POOL.close(drv)
-    ref = rom.simulate(zero, zero, h, z0=rom.initial_state(fom.rigid_displacement_state(chi)), hold="zero")
+    ref = rom.simulate(zero, zero, h, z0=rom.initial_state(fom.rigid_displacement_state(chi)), hold="rate")
     # the oblique projection of a rigid displacement with the air at rest is not exact (the modes'
     # fluid parts are not at rest); the build compares the initial case from t = 1 s on
     assert abs(y[0, FMU_OUTPUTS.index("motion.theta")] - 1e-4) < 0.03e-4
@@ -290,24 +285,26 @@ def test_non_finite_initial_parameter_gives_fmi2error(small) -> None:
     POOL.release(drv)
 
 
-def test_real_rom_converges_linearly_to_first_order_hold(real) -> None:
+def test_real_rom_converges_at_second_order_to_the_continuous_solution(real) -> None:
+    """The rate hold's error against the ROM's continuous response (first-order hold at 0.1 ms)
+    falls by ~4 per halving of h (a zero-order hold would give ~2)."""
     rom, _, _, unz, md, fom = real
-    speed = fom.speed
     ng = rom.B.shape[1]
-    t_end, errors = 0.6, []
+    t_end, h_fine, errors = 0.6, 1e-4, []
+    t_fine = h_fine * np.arange(int(round(t_end / h_fine)) + 1)
+    exact = rom.simulate(*one_minus_cos(t_fine, rom.station_x, 60.0, 10.0, fom.speed, 0.0), h_fine)
     hs = (4e-3, 2e-3, 1e-3)
     for h in hs:
         t = h * np.arange(int(round(t_end / h)) + 1)
-        g, gd = one_minus_cos(t, rom.station_x, 60.0, 10.0, speed, 0.0)
+        g, gd = one_minus_cos(t, rom.station_x, 60.0, 10.0, fom.speed, 0.0)
         drv = POOL.open_fmu(unz, md)
         drv.init()
         y = run_fmu(drv, g, gd, h, ng)
         POOL.close(drv)
-        foh = rom.simulate(g, gd, h)  # ReducedModel: exact first-order hold
-        errors.append(rel_error(y, foh, LONGITUDINAL))
+        errors.append(rel_error(y, exact[::int(round(h / h_fine))], LONGITUDINAL))
     ratios = [errors[i] / errors[i + 1] for i in range(len(hs) - 1)]
-    assert errors[0] < 0.05 and errors[-1] < errors[0]
-    assert all(1.7 < q < 2.3 for q in ratios), (errors, ratios)
+    assert errors[0] < 0.01
+    assert all(3.3 < q < 4.7 for q in ratios), (errors, ratios)
 
 
 def test_one_process_with_gust_generator_instances_independent(small, tmp_path) -> None:
@@ -337,7 +334,7 @@ def test_one_process_with_gust_generator_instances_independent(small, tmp_path) 
         for drv in (gen, rom_a, rom_b):
             drv.fmu.doStep(k * h, h)
     g, gd = one_minus_cos(h * np.arange(n), m["station_x"], gradient, amp, speed, 0.0)
-    ref = zoh(m, g, gd, h)
+    ref = coupled_rom_reference(m, g, gd, h)
     assert np.abs(g).max() > 0.9 * amp
     assert rel_error(ya, ref) < 1e-9
     assert rel_error(yb, -0.5 * ref) < 1e-9
@@ -425,7 +422,7 @@ def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
     g = np.zeros((20, NG))
     g[:, 1] = 1.0
     y = run_fmu(drv, g, np.zeros_like(g), 0.01, NG)
-    assert rel_error(y, zoh(m, g, np.zeros_like(g), 0.01)) < 1e-9  # a fresh run
+    assert rel_error(y, coupled_rom_reference(m, g, np.zeros_like(g), 0.01)) < 1e-9  # a fresh run
     POOL.close(drv)
 
 

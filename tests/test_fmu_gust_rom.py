@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from fmu_driver import Driver, Pool, max_rel_error as rel_error, run_held, zoh_reference
+from fmu_driver import Driver, Pool, coupled_rom_reference, max_rel_error as rel_error, rate_hold_reference, run_held
 
 from builder.aero_rom import build_aero_rom
 from builder.cases import station_gust
@@ -27,7 +27,8 @@ R, NG = 5, 3
 MOTION = [f"motion.dV[{i}]" for i in (1, 2, 3)] + [f"motion.omega[{i}]" for i in (1, 2, 3)]
 W = [f"gust.w[{i}]" for i in range(1, NG + 1)]
 WD = [f"gust.w_dot[{i}]" for i in range(1, NG + 1)]
-INPUTS = MOTION + W + WD
+MOTION_RATES = [f"motion.dV_dot[{i}]" for i in (1, 2, 3)] + [f"motion.omega_dot[{i}]" for i in (1, 2, 3)]
+INPUTS = MOTION + W + WD + MOTION_RATES
 LOADS = [f"aero.F[{i}]" for i in (1, 2, 3)] + [f"aero.M[{i}]" for i in (1, 2, 3)]
 OUTPUTS = LOADS + ["CL", "Cm"] + [f"gaf[{i}]" for i in range(1, 7)]
 NY = len(OUTPUTS)  # 14
@@ -61,10 +62,13 @@ def save_npz(target, m: dict):
 
 
 def zoh(m, u: np.ndarray, h: float) -> np.ndarray:
-    """In-process ZOH reference (scipy expm) of an aero ROM given as a dict or an AeroReducedModel."""
+    """In-process reference of the FMU's scheme (a, g extrapolated with their rate inputs) for an aero ROM
+    given as a dict or an AeroReducedModel; u = (a, g, g_dot, a_dot)."""
     get = m.__getitem__ if isinstance(m, dict) else lambda k: getattr(m, k)
-    return zoh_reference(get("A"), np.hstack([get("B_motion"), get("B")]), get("C"),
-                         np.hstack([get("D_motion"), get("D"), get("D_rate")]), u, h)
+    ng = get("B").shape[1]
+    d = np.hstack([get("D_motion"), get("D"), get("D_rate"), np.zeros((get("C").shape[0], 6))])
+    rates = np.hstack([u[:, 6 + 2 * ng:], u[:, 6 + ng:6 + 2 * ng]])
+    return rate_hold_reference(get("A"), np.hstack([get("B_motion"), get("B")]), get("C"), d, u, rates, h)
 
 
 def run_fmu(drv: Driver, u: np.ndarray, h: float) -> np.ndarray:
@@ -111,9 +115,10 @@ def test_model_description_validates_and_connects_to_flight_dynamics(small, tmp_
             assert var[f"added_mass[{i},{j}]"].variability == "fixed"
     deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
     assert deps["aero.M[3]"] == []
-    assert deps["aero.F[1]"] == sorted(n for n in INPUTS if n != "motion.omega[2]")
+    direct = MOTION + W + WD   # the motion rates shape the hold only: no feedthrough
+    assert deps["aero.F[1]"] == sorted(n for n in direct if n != "motion.omega[2]")
     for name in OUTPUTS[1:5]:
-        assert deps[name] == sorted(INPUTS)
+        assert deps[name] == sorted(direct)
     # one-to-one connection with FlightDynamics6DOF: its aero inputs and its motion outputs
     fd = fmpy.read_model_description(str(build_flight_dynamics(tmp_path / "fd")))
     fd_var = {v.name: v for v in fd.modelVariables}
@@ -140,7 +145,7 @@ def test_parameters_and_start_outputs(small) -> None:
     POOL.close(drv)
 
 
-def test_zoh_matches_expm_reference_to_1e9(small) -> None:
+def test_steps_match_the_expm_reference_to_1e9(small) -> None:
     m, _, _, unz, md = small
     h, n = 0.02, 250
     u = random_inputs(n)
@@ -272,15 +277,15 @@ def test_one_process_with_coupled_gust_rom(small, tmp_path) -> None:
     y, yc = np.empty((n, NY)), np.empty((n, ny))
     for k in range(n):
         gust.fmu.setReal(vr_in, list(u[k]))
-        coupled.fmu.setReal(cvr_in, list(u[k, 6:]))
+        coupled.fmu.setReal(cvr_in, list(u[k, 6:6 + 2 * NG]))
         y[k], yc[k] = gust.get(OUTPUTS), coupled.fmu.getReal(cvr_out)
         gust.fmu.doStep(k * h, h)
         coupled.fmu.doStep(k * h, h)
     POOL.close(coupled)
     POOL.close(gust)
     assert rel_error(y, zoh(m, u, h)) < 1e-9
-    ref = zoh_reference(cm["A"], np.hstack([cm["B"], cm["B_rate"]]), cm["C"], np.hstack([cm["D"], cm["D_rate"]]),
-                        u[:, 6:], h)
+    g, gd = u[:, 6:6 + NG], u[:, 6 + NG:6 + 2 * NG]
+    ref = coupled_rom_reference(cm, g, gd, h)
     assert rel_error(yc, ref) < 1e-9
 
 
@@ -298,7 +303,7 @@ def real(coarse_fom, tmp_path_factory):
 
 
 def test_real_aero_rom_matches_the_in_process_rom_to_1e9(real) -> None:
-    """fmpy run of the real aero ROM against AeroReducedModel.simulate(hold="zero"), same held inputs.
+    """fmpy run of the real aero ROM against AeroReducedModel.simulate(hold="rate"), same inputs.
 
     Inputs: a 1-cos gust (H = 30 m) at the stations and a smooth pitch-plunge motion of the
     size such a gust causes; all 14 outputs compared (the lateral ones are zero for this
@@ -317,9 +322,11 @@ def test_real_aero_rom_matches_the_in_process_rom_to_1e9(real) -> None:
     names += [f"gust.w[{i}]" for i in range(1, g.shape[1] + 1)] + [f"gust.w_dot[{i}]" for i in range(1, g.shape[1] + 1)]
     drv = POOL.open_fmu(unz, md)
     drv.init()
-    y = run_held(drv, names, OUTPUTS, np.hstack([a, g, gd]), h)
+    names += MOTION_RATES
+    a_dot = np.gradient(a, h, axis=0)
+    y = run_held(drv, names, OUTPUTS, np.hstack([a, g, gd, a_dot]), h)
     POOL.close(drv)
-    ref = rom.simulate(a, g, gd, h, hold="zero")
+    ref = rom.simulate(a, g, gd, h, hold="rate", a_dot=a_dot)
     symmetric = [OUTPUTS.index(k) for k in ("aero.F[1]", "aero.F[3]", "aero.M[2]", "CL", "Cm")]
     assert rel_error(y, ref, symmetric) < 1e-9
     assert np.max(np.abs(y[:, OUTPUTS.index("aero.F[3]")])) > 1.0  # a real response, N

@@ -75,7 +75,7 @@ def test_ssd_valid_and_complete(system) -> None:
     assert n_g == _count(fmus["GustGenerator"], "output", "gust.w[") > 0
     found = {(c.startElement, c.startConnector, c.endElement, c.endConnector)
              for c in ssd.system.connections}
-    assert len(ssd.system.connections) == len(found) == 2 * n_g + 6 + 6
+    assert len(ssd.system.connections) == len(found) == 2 * n_g + 12 + 6  # gust; motion and its rates; loads
     expected = ({("GustGenerator", f"gust.{k}[{i}]", "GustROM", f"gust.{k}[{i}]")
                  for k in ("w", "w_dot") for i in range(1, n_g + 1)}
                 | {("FlightDynamics6DOF", f"motion.{k}[{i}]", "GustROM", f"motion.{k}[{i}]")

@@ -1,0 +1,103 @@
+"""The fmpy master (harness/cosim.py) and the systems of a build (harness/system.py)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from builder.gust import TravellingGust, one_minus_cosine
+from harness.cosim import Connection, Ports, connect_by_name, refresh_levels
+from harness.system import GustSystem, euler_rates
+
+
+class FakeSlave:
+    """Ports plus declared output dependencies (what refresh_levels reads)."""
+
+    def __init__(self, inputs, outputs, deps):
+        self.inputs, self.outputs, self.output_dependencies = inputs, outputs, deps
+
+
+def test_connect_by_name_joins_equal_names_and_refuses_two_sources() -> None:
+    a = Ports(inputs=("u",), outputs=("y", "z"))
+    b = Ports(inputs=("y", "z"), outputs=("u",))
+    conns = connect_by_name({"A": a, "B": b})
+    assert conns == [Connection("A", "y", "B", "y"), Connection("A", "z", "B", "z"), Connection("B", "u", "A", "u")]
+    with pytest.raises(ValueError, match="fed by"):
+        connect_by_name({"A": a, "B": b, "C": Ports(inputs=(), outputs=("y",))})
+
+
+def test_refresh_levels_follow_feedthrough_and_detect_algebraic_loops() -> None:
+    # gust -> rom (feedthrough y <- g, m), fd (state output m, feedthrough acc <- y) -> rom rate input
+    slaves = {"gen": FakeSlave((), ("g",), {"g": ()}),
+              "rom": FakeSlave(("g", "m", "m_dot"), ("y",), {"y": ("g", "m")}),
+              "fd": FakeSlave(("y",), ("m", "m_dot"), {"m": (), "m_dot": ("y",)})}
+    conns = connect_by_name(slaves)
+    levels = refresh_levels(slaves, conns)
+    names = [[f"{c.source}.{c.output}" for c in lvl] for lvl in levels]
+    assert names == [["gen.g", "fd.m"], ["rom.y"], ["fd.m_dot"]]
+    slaves["fd"] = FakeSlave(("y",), ("m", "m_dot"), {"m": ("y",), "m_dot": ("y",)})  # m now feeds through
+    with pytest.raises(ValueError, match="algebraic loop"):
+        refresh_levels(slaves, connect_by_name(slaves))
+
+
+def test_euler_rates_invert_the_body_rates() -> None:
+    rng = np.random.default_rng(1)
+    eul = rng.uniform(-0.4, 0.4, (20, 3))
+    rates = rng.standard_normal((20, 3))
+    phi, theta = eul[:, 0], eul[:, 1]
+    # body rates from Euler rates (3-2-1): p = phi' - psi' sin(theta), q = theta' cos(phi) + psi' sin(phi) cos(theta),
+    # r = -theta' sin(phi) + psi' cos(phi) cos(theta)
+    p = rates[:, 0] - rates[:, 2] * np.sin(theta)
+    q = rates[:, 1] * np.cos(phi) + rates[:, 2] * np.sin(phi) * np.cos(theta)
+    r = -rates[:, 1] * np.sin(phi) + rates[:, 2] * np.cos(phi) * np.cos(theta)
+    np.testing.assert_allclose(euler_rates(eul, np.column_stack([p, q, r])), rates, rtol=1e-12, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def system(coarse_build):
+    return GustSystem(coarse_build[0])
+
+
+def test_coupled_system_under_the_master_equals_the_in_process_rom(system) -> None:
+    """GustGenerator -> CoupledGustROM through harness/cosim.py (Jacobi) against the build's ROM in
+    process with the same gust at the stations (builder.gust) and the FMU's scheme: 1e-9."""
+    from builder.state_space import simulate_states
+    from harness.cosim import start_values
+
+    case = system.case("gust_H30")
+    trace, result = system.run("coupled", case, t_end=1.0)
+    with np.load(system.out / "rom" / "rom_combined.npz", allow_pickle=False) as d:
+        A, B, Br, C, D, Dr, sx = (d[k] for k in ("A", "B", "B_rate", "C", "D", "D_rate", "station_x"))
+        names = list(d["output_names"])
+    gen_sx = [start_values(system.fmus["GustGenerator"])[f"station.x[{i + 1}]"] for i in range(len(sx))]
+    np.testing.assert_allclose(gen_sx, sx, rtol=1e-15, atol=1e-14)  # the generator sits at the ROM's stations
+    gust = TravellingGust(one_minus_cosine(case.H, case.amplitude), sx, system.trim["U0"], t_start=case.gust_front_s)
+    vals = [gust(t) for t in result.time]
+    g, gd = np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
+    zs = simulate_states(A, B + A @ Br, g, case.dt, None, "rate", gd) + g @ Br.T
+    ref = zs @ C.T + g @ D.T + gd @ Dr.T
+    for q in ("Fz", "My", "load_factor", "theta_dot"):
+        k = names.index(q)
+        assert np.max(np.abs(trace.columns[q] - ref[:, k])) <= 1e-9 * np.max(np.abs(ref[:, k])), q
+
+
+def test_split_system_connections_and_trim(system) -> None:
+    case = system.case("gust_H30")
+    conns = system.connections("split", case)
+    n_g = system.summary["rom"]["gust_stations"]
+    pairs = {(c.source, c.target) for c in conns}
+    assert pairs == {("GustGenerator", "GustROM"), ("FlightDynamics6DOF", "GustROM"), ("GustROM", "FlightDynamics6DOF")}
+    assert len(conns) == 2 * n_g + 12 + 6          # gust, motion + its rates, loads
+    trace, _ = system.run("split", case, t_end=0.1)
+    assert abs(trace.columns["Fz"][0]) < 1e-6 * np.max(np.abs(trace.columns["Fz"]))  # trimmed at t = 0: no perturbation
+    assert abs(trace.columns["theta"][0]) < 1e-12 and abs(trace.columns["x"][0]) < 1e-9
+
+
+def test_bad_build_folder_and_unknown_case_are_named(system, tmp_path) -> None:
+    from harness.system import BuildOutputError
+
+    with pytest.raises(BuildOutputError, match="summary.json not found"):
+        GustSystem(tmp_path)
+    with pytest.raises(KeyError, match="no case 'gust_H1'"):
+        system.case("gust_H1")
+    with pytest.raises(ValueError, match="whole number of steps"):
+        system.run("coupled", system.case("gust_H30"), h=0.0007, t_end=0.01)
