@@ -79,7 +79,7 @@ def test_ssd_valid_and_complete(system) -> None:
     expected = ({("GustGenerator", f"gust.{k}[{i}]", "GustROM", f"gust.{k}[{i}]")
                  for k in ("w", "w_dot") for i in range(1, n_g + 1)}
                 | {("FlightDynamics6DOF", f"motion.{k}[{i}]", "GustROM", f"motion.{k}[{i}]")
-                   for k in ("dV", "omega") for i in (1, 2, 3)}
+                   for k in ("dV", "omega", "dV_dot", "omega_dot") for i in (1, 2, 3)}
                 | {("GustROM", f"aero.{k}[{i}]", "FlightDynamics6DOF", f"aero.{k}[{i}]")
                    for k in ("F", "M") for i in (1, 2, 3)})
     assert found == expected == set(conns)
