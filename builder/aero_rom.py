@@ -6,11 +6,13 @@ on V_f = an orthonormal basis of
 * the fluid parts of the combined basis: the EMD right eigenvectors and the gust POD modes;
 * the POD modes of the fluid's response to harmonic *motion*: the snapshots
   (iω I − A_ff)⁻¹ B_a e_j for the six motion inputs at :data:`MOTION_SNAPSHOTS` frequencies
-  k ∈ [0, 2] (the gust POD spacing), kept above :data:`MOTION_POD_TOLERANCE` of the largest
-  singular value. Here the motion is an *input* of the ROM, not the coupled response the
-  combined basis holds: without these modes the ROM driven by the FOM's own motion after an
-  initial pitch disturbance misses the FOM's M_y by 4.5 % NRMSE (coarse aircraft); with them
-  by 0.018 % (ROM order 82 → 185; 120 fluid LFD solves).
+  k ∈ [0, 2] (the gust POD's spacing and count), kept above :data:`MOTION_POD_TOLERANCE` of the
+  largest singular value. Here the motion is an *input* of the ROM, not the coupled response
+  the combined basis holds. Driven by the FOM's own motion after an initial pitch disturbance
+  (air at rest, 3 s), the ROM misses the FOM's M_y by 4.5 % NRMSE without these modes (coarse
+  aircraft; < 0.02 % with them); on the default aircraft 20 motion snapshots leave 1.2 % NRMSE
+  and 2.3 % of the peak after the first second, 40 leave 0.15 % and 0.002 % (order 375; 240
+  fluid LFD solves) — the undamped wake needs the dense frequency sampling, as for the gust POD.
 
 (The fluid parts of the left eigenvectors are no test basis for the fluid equations alone:
 that Petrov–Galerkin model was measured unstable.)
@@ -39,13 +41,13 @@ import scipy.linalg as la
 
 from .fom import FullOrderModel
 from .identification import Identification
-from .pod import PODBasis, snapshot_frequencies
+from .pod import N_SNAPSHOTS, PODBasis, snapshot_frequencies
 from .rom import emd_real_basis
 from .state_space import simulate_states
 
 APPARENT_MASS_SIGN = np.diag([-1.0, -1.0, -1.0, 1.0, 1.0, 1.0])
-MOTION_SNAPSHOTS = 20            #: frequencies of the motion-response snapshots
-MOTION_POD_TOLERANCE = 1e-3      #: relative singular-value cut of the motion POD
+MOTION_SNAPSHOTS = N_SNAPSHOTS   #: frequencies of the motion-response snapshots (40)
+MOTION_POD_TOLERANCE = 1e-4      #: relative singular-value cut of the motion POD
 #: Outputs of the aerodynamic ROM, in order (names of :func:`builder.time_domain.trace_layout`).
 OUTPUT_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "CL", "Cm", *(f"gaf{i}" for i in range(1, 7)))
 

@@ -19,7 +19,8 @@ for an input without a rate input), and advances the state exactly for that inpu
 from the matrix exponential of an augmented matrix (``_rom_resource.rate_hold``), computed once
 per distinct h (at most :data:`MAX_CACHED_STEPS` kept). The local error is O(h²) per step for
 smooth inputs (a zero-order hold would be O(h)): with the GustGenerator's analytic rates the
-H = 9 m gust's M_y peak is reproduced to < 0.1 % at h = 2 ms instead of 1.7 % (coarse aircraft).
+coarse aircraft's H = 9 m gust M_y peak is < 0.01 % off the FOM's at h = 2 ms instead of 1.7 %
+(CoupledGustROM's scheme in process).
 The outputs use the current state and the current inputs: they have direct feedthrough
 (declared in ModelStructure from the nonzero entries of D), are recomputed whenever an input is
 set, and at the end of a step use the inputs of its start until the host sets new ones. The

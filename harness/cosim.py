@@ -32,9 +32,10 @@ consistent with the inputs at t_n.
 Coupled through FlightDynamics6DOF, whose load inputs are held over a step, both are
 first-order accurate in h; :mod:`harness.validate` measures the order.
 
-fmpy pitfalls handled here: each instance gets its own logger callback object, kept alive
-for the life of the process (fmpy's native logger proxy keeps a global pointer to the latest
-one); each FMU is extracted once per process into its own temporary directory (a loaded shared
+fmpy pitfalls handled here: fmpy's native logger proxy (which formats the messages' varargs)
+keeps one global pointer to the latest Python logger, whatever instance logs — so all instances
+share one process-wide logger that files each message under the instance name the FMU passes
+(instance names are made unique), and the callback objects live as long as the process; each FMU is extracted once per process into its own temporary directory (a loaded shared
 library is never overwritten); every instance is terminated and freed by :meth:`Slave.close`
 (also on errors, via :class:`Master` as a context manager).
 """
@@ -52,7 +53,10 @@ from fmpy.fmi2 import FMU2Slave
 
 SCHEMES = ("gauss-seidel", "jacobi")
 
-_KEEP_ALIVE: list = []          # logger callbacks of every instance (see the module docstring)
+_KEEP_ALIVE: list = []          # callback structures of every instance (see the module docstring)
+_MESSAGES: dict[str, list[tuple[int, str]]] = {}   # instance name -> (status, message)
+_INSTANCES = iter(range(1, 1 << 62))               # makes instance names unique in the process
+_SHARED: dict = {}                                 # the one logger callback object
 _EXTRACTED: dict[str, str] = {}  # FMU path -> unzip directory (one per FMU per process)
 
 
@@ -66,6 +70,30 @@ def extracted(fmu: Path) -> str:
     if key not in _EXTRACTED:
         _EXTRACTED[key] = fmpy.extract(key, tempfile.mkdtemp(prefix=Path(fmu).stem + "_"))
     return _EXTRACTED[key]
+
+
+def _log(env, instance, status, category, message) -> None:
+    """The process-wide FMI logger: files a message under the instance that logged it."""
+    name = instance.decode(errors="replace") if instance else ""
+    _MESSAGES.setdefault(name, []).append((int(status), message.decode(errors="replace") if message else ""))
+
+
+def _callbacks():
+    """fmi2CallbackFunctions with the shared logger (kept alive by the caller)."""
+    from ctypes import byref
+
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
+
+    if "logger" not in _SHARED:
+        _SHARED["logger"] = fmi2CallbackLoggerTYPE(_log)
+    cb = fmi2CallbackFunctions()
+    cb.logger = _SHARED["logger"]
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    addLoggerProxy(byref(cb))
+    return cb
 
 
 @dataclass(frozen=True)
@@ -102,30 +130,15 @@ class Slave:
         self.inputs, self.outputs = list(ports.inputs), list(ports.outputs)
         self.output_dependencies = {u.variable.name: tuple(d.name for d in (u.dependencies or ()))
                                     for u in self.md.outputs}
-        self.messages: list[tuple[int, str]] = []
+        self.instance_name = f"{name}#{next(_INSTANCES)}"
+        self.messages = _MESSAGES.setdefault(self.instance_name, [])
         self.instance = FMU2Slave(guid=self.md.guid, unzipDirectory=extracted(fmu),
-                                  modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        callbacks = self._callbacks()
+                                  modelIdentifier=self.md.coSimulation.modelIdentifier,
+                                  instanceName=self.instance_name)
+        callbacks = _callbacks()
         self.instance.instantiate(callbacks=callbacks)
         _KEEP_ALIVE.append(callbacks)
         self.open = True
-
-    def _callbacks(self):
-        from ctypes import byref
-
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                               fmi2CallbackLoggerTYPE)
-        from fmpy.logging import addLoggerProxy
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(self._log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        addLoggerProxy(byref(cb))
-        return cb
-
-    def _log(self, env, instance, status, category, message) -> None:
-        self.messages.append((int(status), message.decode(errors="replace") if message else ""))
 
     def errors(self) -> str:
         """The slave's logged warnings and errors, one per line."""

@@ -123,6 +123,24 @@ class Pool:
         self.release(drv)
 
 
+def expect_step_error(drv: Driver, name: str, t: float, h: float) -> None:
+    """Input ``name`` set to NaN: doStep gives fmi2Error (not fmi2Fatal) with a message naming it."""
+    drv.set(name, float("nan"))
+    with pytest.raises(FMICallException) as info:
+        drv.fmu.doStep(t, h)
+    assert info.value.status == 3
+    errors = [msg for s, msg in drv.messages if s == 3]
+    assert errors and f"'{name}'" in errors[0], drv.messages
+
+
+def expect_init_input_error(drv: Driver, name: str) -> None:
+    """Input ``name`` set to inf during initialisation: fmi2Error with a message naming it."""
+    with pytest.raises(FMICallException) as info:
+        drv.init({name: float("inf")})
+    assert info.value.status == 3
+    assert any(f"'{name}'" in msg for s, msg in drv.messages if s == 3), drv.messages
+
+
 def rate_hold_reference(a: np.ndarray, b_s: np.ndarray, c: np.ndarray, d: np.ndarray, u: np.ndarray,
                         u_rate: np.ndarray, h: float) -> np.ndarray:
     """y_n = C z_n + D u_n of dz/dt = A z + B_s u_s, u_s extrapolated with its rate over each step.

@@ -101,3 +101,16 @@ def test_bad_build_folder_and_unknown_case_are_named(system, tmp_path) -> None:
         system.case("gust_H1")
     with pytest.raises(ValueError, match="whole number of steps"):
         system.run("coupled", system.case("gust_H30"), h=0.0007, t_end=0.01)
+
+
+def test_a_refused_parameter_is_a_named_error_and_frees_the_instances(system) -> None:
+    from harness.cosim import CoSimulationError
+
+    case = system.case("gust_H30")
+    master = system.open("coupled", case)
+    with pytest.raises(CoSimulationError, match="GustGenerator: exitInitializationMode failed.*'H'"):
+        with master:
+            master.run({"GustGenerator": {"H": -5.0}}, 0.01, 0.002, [("CoupledGustROM", "load_factor")])
+    assert not any(s.open for s in master.slaves.values())
+    trace, _ = system.run("coupled", case, t_end=0.01)   # the process carries on
+    assert np.all(np.isfinite(trace.columns["Fz"]))

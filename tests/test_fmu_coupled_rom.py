@@ -12,7 +12,7 @@ import pytest
 import scipy.linalg as la
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from fmu_driver import Driver, Pool, coupled_rom_reference, max_rel_error, run_held
+from fmu_driver import Driver, Pool, expect_init_input_error, expect_step_error, coupled_rom_reference, max_rel_error, run_held
 
 from builder.state_space import hold_discretisation
 from builder.fmu_export import FmuExportError, build_coupled_rom, build_gust_generator
@@ -408,12 +408,7 @@ def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
     for k in range(5):
         drv.fmu.doStep(0.01 * k, 0.01)
     assert np.any(drv.get(FMU_OUTPUTS[:12]) != 0.0)
-    drv.set("gust.w_dot[3]", float("nan"))
-    with pytest.raises(FMICallException) as info:
-        drv.fmu.doStep(0.05, 0.01)
-    assert info.value.status == 3
-    errors = [msg for s, msg in drv.messages if s == 3]
-    assert errors and "'gust.w_dot[3]'" in errors[0]
+    expect_step_error(drv, "gust.w_dot[3]", 0.05, 0.01)
     with pytest.raises(FMICallException):  # stays in the error state until reset
         drv.fmu.doStep(0.05, 0.01)
     drv.fmu.reset()
@@ -429,8 +424,5 @@ def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
 def test_nan_input_at_initialisation_gives_fmi2error(small) -> None:
     _, _, _, unz, md = small
     drv = POOL.open_fmu(unz, md)
-    with pytest.raises(FMICallException) as info:
-        drv.init({"gust.w[4]": float("inf")})
-    assert info.value.status == 3
-    assert any("'gust.w[4]'" in msg for s, msg in drv.messages if s == 3)
+    expect_init_input_error(drv, "gust.w[4]")
     POOL.release(drv)

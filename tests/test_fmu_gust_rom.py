@@ -10,9 +10,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from fmu_driver import Driver, Pool, coupled_rom_reference, max_rel_error as rel_error, rate_hold_reference, run_held
+from fmu_driver import Driver, Pool, expect_init_input_error, expect_step_error, coupled_rom_reference, max_rel_error as rel_error, rate_hold_reference, run_held
 
 from builder.aero_rom import build_aero_rom
 from builder.cases import station_gust
@@ -223,12 +222,7 @@ def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
     drv.set("motion.omega[1]", 1.0)
     for k in range(5):
         drv.fmu.doStep(0.01 * k, 0.01)
-    drv.set("motion.omega[1]", float("nan"))
-    with pytest.raises(FMICallException) as info:
-        drv.fmu.doStep(0.05, 0.01)
-    assert info.value.status == 3
-    errors = [msg for s, msg in drv.messages if s == 3]
-    assert errors and "'motion.omega[1]'" in errors[0]
+    expect_step_error(drv, "motion.omega[1]", 0.05, 0.01)
     drv.fmu.reset()
     drv.init()
     np.testing.assert_array_equal(drv.get(OUTPUTS), np.zeros(NY))  # z = 0, inputs 0
@@ -241,10 +235,7 @@ def test_nan_input_gives_fmi2error_and_reset_recovers(small) -> None:
 def test_nan_input_at_initialisation_gives_fmi2error(small) -> None:
     _, _, _, unz, md = small
     drv = POOL.open_fmu(unz, md)
-    with pytest.raises(FMICallException) as info:
-        drv.init({"gust.w_dot[2]": float("inf")})
-    assert info.value.status == 3
-    assert any("'gust.w_dot[2]'" in msg for s, msg in drv.messages if s == 3)
+    expect_init_input_error(drv, "gust.w_dot[2]")
     POOL.release(drv)
 
 
