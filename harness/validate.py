@@ -36,6 +36,7 @@ from typing import Sequence
 import numpy as np
 
 from builder.cases import error_metrics
+from builder.time_domain import Trace
 
 from .system import QUANTITIES, Case, GustSystem, write_system_ssp
 
@@ -59,7 +60,7 @@ SSP_T_END = 3.0                  #: s of flight in the SSP check (the H = 58 m g
 class Run:
     """One co-simulation of a case: its trace and the wall time."""
 
-    trace: object
+    trace: Trace
     wall_s: float
 
 

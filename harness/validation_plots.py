@@ -51,14 +51,18 @@ def plot_cases(gs: GustSystem, runs: Mapping[str, Mapping], report_dir: Path) ->
     return paths
 
 
-def plot_convergence(conv: list[dict], report_dir: Path) -> Path:
+def plot_convergence(conv: list[dict], report_dir: Path, scheme: str = "Jacobi") -> Path:
     """``fmu_convergence.png``: error against the communication step (log-log) with a first-order slope."""
     plt = _pyplot()
     h = np.array([c["step_s"] for c in conv])
     e = np.array([c["error"] for c in conv])
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    ax.loglog(1000 * h, e, "o-", label="split FMUs (Gauss–Seidel)")
+    ax.loglog(1000 * h, e, "o-", label=f"split FMUs ({scheme})")
     ax.loglog(1000 * h, e[-1] * h / h[-1], "k--", lw=0.8, label="first order")
+    from matplotlib.ticker import NullLocator
+
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.set_xticks(1000 * h, [f"{1000 * x:g}" for x in h])
     ax.set_xlabel("communication step h [ms]")
     ax.set_ylabel("max NRMSE against the finest run")
     ax.grid(alpha=0.3, which="both")
