@@ -97,15 +97,19 @@ def validate_cases(gs: GustSystem, progress=None) -> tuple[list[dict], dict[str,
 
 def convergence_study(gs: GustSystem, steps: Sequence[float] = CONVERGENCE_STEPS,
                       reference_step: float = CONVERGENCE_REFERENCE_STEP, t_end: float = CONVERGENCE_T_END,
-                      scheme: str = "jacobi") -> list[dict]:
+                      scheme: str = "jacobi", progress=None) -> list[dict]:
     """[{step_s, error, order}]: max over the quantities of NRMSE against the finest run (module doc)."""
     case = gs.case(CONVERGENCE_CASE)
     ref, _ = gs.run("split", case, reference_step, scheme, t_end)
+    if progress:
+        progress.update(1)
     coarse = max(steps)
     grid = np.arange(0.0, t_end + 1e-9, coarse)
     out = []
     for h in steps:
         trace, _ = gs.run("split", case, h, scheme, t_end)
+        if progress:
+            progress.update(1)
         err = 0.0
         for q in QUANTITIES[case.direction]:
             r = np.interp(grid, ref.time, ref.columns[q])
@@ -161,14 +165,18 @@ def run_validation(out: Path, *, convergence: bool = True, plots: bool = True) -
     """Everything of the module docstring; returns the JSON document (also written to OUT/validation.json)."""
     from tqdm import tqdm
 
-    gs = GustSystem(out)
-    with tqdm(total=2 * len(gs.cases), desc="gustrom validate", unit="run") as bar:
-        rows, runs = validate_cases(gs, bar)
-    ssp = write_system_ssp(gs, out / "system.ssp")
-    rows += ssp_check(gs, ssp)
-    conv = convergence_study(gs) if convergence else []
     from .benchmark_cosim import measure
-    timing = measure(gs, TIMING_CASE, repeat=1)
+
+    gs = GustSystem(out)
+    n_runs = 2 * len(gs.cases) + 1 + (1 + len(CONVERGENCE_STEPS) if convergence else 0) + 1
+    with tqdm(total=n_runs, desc="gustrom validate", unit="run") as bar:
+        rows, runs = validate_cases(gs, bar)
+        ssp = write_system_ssp(gs, out / "system.ssp")
+        rows += ssp_check(gs, ssp)
+        bar.update(1)
+        conv = convergence_study(gs, progress=bar) if convergence else []
+        timing = measure(gs, TIMING_CASE, repeat=1)
+        bar.update(1)
     doc = {
         "cases": rows,
         "convergence": conv,
