@@ -99,13 +99,7 @@ class ReducedModel:
         ξ̇ = A ξ + (B + A B′) g, free of ġ, and g is extrapolated with its rate ġ over each
         step — second order in Δt); :mod:`builder.state_space`.
         """
-        if hold == "rate":
-            xi0 = None if z0 is None else np.asarray(z0, float) - self.B_rate @ g[0]
-            xs = simulate_states(self.A, self.B + self.A @ self.B_rate, g, dt, xi0, hold, g_dot)
-            zs = xs + g @ self.B_rate.T
-        else:
-            zs = simulate_states(self.A, np.hstack([self.B, self.B_rate]), np.hstack([g, g_dot]), dt, z0, hold)
-        return zs @ self.C.T + g @ self.D.T + g_dot @ self.D_rate.T
+        return simulate_outputs(self.A, self.B, self.B_rate, self.C, self.D, self.D_rate, g, g_dot, dt, z0, hold)
 
     def frequency_response(self, s: complex, g_hat: np.ndarray) -> np.ndarray:
         """Eq. (14): outputs for g = ĝ e^{st} (ġ = s ĝ); s = iω for harmonic input."""
@@ -125,6 +119,21 @@ class ReducedModel:
             v, w = self.V[:, emd], self.W[:, emd]
             z[emd] = np.linalg.solve(w.T @ v, w.T @ w0)
         return z
+
+
+def simulate_outputs(A: np.ndarray, B: np.ndarray, B_rate: np.ndarray, C: np.ndarray, D: np.ndarray,
+                     D_rate: np.ndarray, g: np.ndarray, g_dot: np.ndarray, dt: float,
+                     z0: np.ndarray | None = None, hold: str = "linear") -> np.ndarray:
+    """Outputs (n_t, n_y) of ż = A z + B g + B′ ġ, y = C z + D g + D′ ġ (:meth:`ReducedModel.simulate`).
+
+    Also for ROM matrices read from a build's npz (no bases needed), e.g. by the harness.
+    """
+    if hold == "rate":
+        xi0 = None if z0 is None else np.asarray(z0, float) - B_rate @ g[0]
+        zs = simulate_states(A, B + A @ B_rate, g, dt, xi0, hold, g_dot) + g @ B_rate.T
+    else:
+        zs = simulate_states(A, np.hstack([B, B_rate]), np.hstack([g, g_dot]), dt, z0, hold)
+    return zs @ C.T + g @ D.T + g_dot @ D_rate.T
 
 
 def project(fom: FullOrderModel, V: np.ndarray, W: np.ndarray, N: np.ndarray, station_x: np.ndarray,

@@ -35,7 +35,7 @@ from typing import Sequence
 
 import numpy as np
 
-from builder.cases import error_metrics
+from builder.cases import compare as compare_traces, error_metrics
 from builder.time_domain import Trace
 
 from .system import QUANTITIES, Case, GustSystem, write_system_ssp
@@ -64,17 +64,13 @@ class Run:
     wall_s: float
 
 
-def compare(case: Case, comparison: str, ref, val, gated: bool) -> list[dict]:
-    """Rows {case, comparison, quantity, nrmse, peak_rel_error, peak_time_shift_s, tolerance, passed}."""
-    tol = TOLERANCES[comparison]
-    mask = ref.time >= case.t_from - 1e-12
-    rows = []
-    for q in QUANTITIES[case.direction]:
-        m = error_metrics(ref.time[mask], ref.columns[q][mask], val.columns[q][mask])
-        ok = m["nrmse"] <= tol and m["peak_rel_error"] <= tol
-        rows.append({"case": case.name, "comparison": comparison, "quantity": q, **m, "tolerance": tol,
-                     "gated": gated, "passed": bool(ok)})
-    return rows
+def compare(case: Case, comparison: str, ref: Trace, val: Trace, gated: bool) -> list[dict]:
+    """Rows {case, comparison, quantity, nrmse, peak_rel_error, peak_time_shift_s, tolerance, gated, passed}
+    (the build's comparison, :func:`builder.cases.compare`, with this comparison's tolerance)."""
+    rows = compare_traces(case.name, ref, val, comparison, QUANTITIES[case.direction], case.t_from,
+                          TOLERANCES[comparison])
+    return [{**{k: v for k, v in r.items() if k not in ("rom", "from_s")}, "comparison": comparison, "gated": gated}
+            for r in rows]
 
 
 def validate_cases(gs: GustSystem, progress=None) -> tuple[list[dict], dict[str, dict[str, Run]]]:
@@ -147,18 +143,26 @@ def ssp_check(gs: GustSystem, ssp: Path) -> list[dict]:
 
 
 def in_process_rom_outputs(gs: GustSystem, case: Case) -> np.ndarray:
-    """Outputs (n_t, n_y) of the build's combined ROM for the case's gust at its stations."""
-    from builder.gust import TravellingGust, one_minus_cosine
-    from builder.state_space import simulate_states
+    """Outputs (n_t, n_y) of the build's combined ROM, in process with the CoupledGustROM FMU's
+    scheme (``hold="rate"``), for the case's gust at its stations."""
+    from builder.rom import simulate_outputs
 
     with np.load(gs.out / "rom" / "rom_combined.npz", allow_pickle=False) as d:
-        A, B, B_rate, C, D, D_rate, sx = (d[k] for k in ("A", "B", "B_rate", "C", "D", "D_rate", "station_x"))
+        mats = [d[k] for k in ("A", "B", "B_rate", "C", "D", "D_rate")]
+        sx = d["station_x"]
     t = np.arange(0.0, case.t_end + 1e-9, case.dt)
-    gust = TravellingGust(one_minus_cosine(case.H, case.amplitude), sx, gs.trim["U0"], t_start=case.gust_front_s)
-    vals = [gust(ti) for ti in t]
-    g, gd = np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
-    zs = simulate_states(A, np.hstack([B, B_rate]), np.hstack([g, gd]), case.dt, hold="zero")
-    return zs @ C.T + g @ D.T + gd @ D_rate.T
+    g, g_dot = station_gust(gs, case, sx, t)
+    return simulate_outputs(*mats, g, g_dot, case.dt, hold="rate")
+
+
+def station_gust(gs: GustSystem, case: Case, station_x: np.ndarray, time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The case's '1-cos' gust velocity and rate at the stations (``builder.gust``, the build's timing)."""
+    from builder.gust import TravellingGust, one_minus_cosine
+
+    gust = TravellingGust(one_minus_cosine(case.H, case.amplitude), station_x, gs.trim["U0"],
+                          t_start=case.gust_front_s)
+    vals = [gust(t) for t in time]
+    return np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
 
 
 def run_validation(out: Path, *, convergence: bool = True, plots: bool = True) -> dict:

@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from builder.gust import TravellingGust, one_minus_cosine
 from harness.cosim import Connection, Ports, connect_by_name, refresh_levels
 from harness.system import GustSystem, euler_rates
 
@@ -60,21 +59,19 @@ def system(coarse_build):
 def test_coupled_system_under_the_master_equals_the_in_process_rom(system) -> None:
     """GustGenerator -> CoupledGustROM through harness/cosim.py (Jacobi) against the build's ROM in
     process with the same gust at the stations (builder.gust) and the FMU's scheme: 1e-9."""
-    from builder.state_space import simulate_states
+    from builder.rom import simulate_outputs
     from harness.cosim import start_values
+    from harness.validate import station_gust
 
     case = system.case("gust_H30")
     trace, result = system.run("coupled", case, t_end=1.0)
     with np.load(system.out / "rom" / "rom_combined.npz", allow_pickle=False) as d:
-        A, B, Br, C, D, Dr, sx = (d[k] for k in ("A", "B", "B_rate", "C", "D", "D_rate", "station_x"))
-        names = list(d["output_names"])
+        mats = [d[k] for k in ("A", "B", "B_rate", "C", "D", "D_rate")]
+        sx, names = d["station_x"], list(d["output_names"])
     gen_sx = [start_values(system.fmus["GustGenerator"])[f"station.x[{i + 1}]"] for i in range(len(sx))]
     np.testing.assert_allclose(gen_sx, sx, rtol=1e-15, atol=1e-14)  # the generator sits at the ROM's stations
-    gust = TravellingGust(one_minus_cosine(case.H, case.amplitude), sx, system.trim["U0"], t_start=case.gust_front_s)
-    vals = [gust(t) for t in result.time]
-    g, gd = np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
-    zs = simulate_states(A, B + A @ Br, g, case.dt, None, "rate", gd) + g @ Br.T
-    ref = zs @ C.T + g @ D.T + gd @ Dr.T
+    g, gd = station_gust(system, case, sx, result.time)
+    ref = simulate_outputs(*mats, g, gd, case.dt, hold="rate")
     for q in ("Fz", "My", "load_factor", "theta_dot"):
         k = names.index(q)
         assert np.max(np.abs(trace.columns[q] - ref[:, k])) <= 1e-9 * np.max(np.abs(ref[:, k])), q
