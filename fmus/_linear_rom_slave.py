@@ -53,6 +53,7 @@ class LinearRomSlave(rt.GustromSlave):
         if n < 1 or len(self.station_x) != n:  # cannot happen for an FMU written by gustrom's export
             raise ValueError(f"build options need n_stations >= 1 and {n} station_x")
         self.n = n
+        self.stations = tuple((str(name), str(axes)) for name, axes in opts.get("stations", []))
         self.gust_values, self.gust_rates = gust_inputs(self.direction, n)
         self.u_signals, self.rate_signals = self.model_inputs()
         self.outputs = list(self.output_variables())

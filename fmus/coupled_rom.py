@@ -12,7 +12,9 @@ GustGenerator's output names, so the two FMUs connect one to one (set GustGenera
 Outputs (SI, :data:`gustrom.core.signals.COUPLED_ROM_VARIABLES`): ``motion.x … motion.psi`` and
 their ``_dot`` rates (perturbations in the trimmed stability frame), ``loads.F[1..3]`` (N) and
 ``loads.M[1..3]`` (N.m) (body-axis aerodynamic perturbations about the CG, apparent mass
-included), ``CL``, ``Cm``, ``load_factor`` (increments) and ``gaf[1..6]``. ``station.x[i]``
+included), ``CL``, ``Cm``, ``load_factor`` (increments), ``gaf[1..6]`` and, for each monitoring
+station of the build, its six load increments ``<station>.<component>`` (aerodynamic + inertial, the
+trace columns of the same names). ``station.x[i]``
 (calculated parameters) are the gust-station positions of the ROM.
 
 Initial state: the parameters ``initial.x … initial.psi`` (a rigid-body displacement χ0 of the
@@ -26,7 +28,7 @@ import numpy as np
 from pythonfmu.enums import Fmi2Causality
 
 from ..core.linear_model import LinearModel, ModelFileError
-from ..core.signals import COUPLED_ROM_VARIABLES, INITIAL_PARAMETERS, SIGNALS, Signal
+from ..core.signals import INITIAL_PARAMETERS, SIGNALS, Signal, coupled_rom_variables, station_signals
 from . import _fmu_runtime as rt
 from . import _linear_rom_slave as lrs
 
@@ -46,7 +48,8 @@ class CoupledGustROM(lrs.LinearRomSlave):
         return self.gust_values, self.gust_rates
 
     def output_variables(self) -> list[lrs.Output]:
-        return [(n, fmu, SIGNALS[n].unit, SIGNALS[n].description) for n, fmu in COUPLED_ROM_VARIABLES.items()]
+        signals = {**SIGNALS, **{s.name: s for s in station_signals(self.stations)}}
+        return [(n, fmu, signals[n].unit, signals[n].description) for n, fmu in coupled_rom_variables(self.stations).items()]
 
     def register_parameters(self) -> None:
         super().register_parameters()

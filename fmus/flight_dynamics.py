@@ -60,6 +60,15 @@ feedthrough from ``aero.F``/``aero.M`` (declared in ModelStructure) and are re-e
 an input is set. The state outputs (position, attitude, velocities, rates, ``motion.dV``,
 ``motion.omega``) do not depend on the inputs directly.
 
+Monitoring stations (build option ``stations``: (name, axes kind) pairs; docs/design.md §7.2): per
+station ``s`` the parameters ``s.mass``, ``s.first_moment[1..3]``, ``s.inertia[i,j]`` (outboard
+masses about the CG, body axes), ``s.point[1..3]``, ``s.axes[i,j]`` (rotation body -> station
+axes) and ``s.added_mass[i,j]`` (M_s), the inputs ``aero.s.<component>`` (GustROM's aerodynamic
+station loads without apparent mass) and the outputs ``s.<component>`` = aero.s - M_s nu_dot +
+the inertial loads of :func:`gustrom.core.station_inertia.inertial_loads` at
+a_cg = nu_dot[1..3] + omega x nu_t, omega_dot, omega and the gravity change R_be (0, 0, g) minus
+its trimmed value: increments from the 1 g trim, with the feedthrough of ``loads``.
+
 Integration
 -----------
 Classical 4th-order Runge-Kutta. Each communication step dt is split into
@@ -76,6 +85,9 @@ import math
 import numpy as np
 
 from ..core import atmosphere, kinematics as kin
+from ..core.block_variables import station_load_variables
+from ..core.signals import AERO_STATION_PREFIX, STATION_LOAD_NAMES
+from ..core.station_inertia import StationInertia, inertial_loads
 from . import _fmu_runtime as rt
 
 from pythonfmu.enums import Fmi2Causality
@@ -125,6 +137,9 @@ MAX_INTERNAL_STEPS = 10_000
 #: Accepted ranges of the mass (kg), the principal moments of inertia (kg m^2) and g (m/s^2):
 #: from a gram-scale model to far beyond any aircraft, so that the equations stay well scaled.
 MASS_RANGE, INERTIA_RANGE, G_RANGE = (1e-3, 1e8), (1e-6, 1e12), (1e-3, 1e3)
+
+#: Largest |R Rᵀ − I| entry of a station's ``axes`` (a rotation written with 16 digits is far closer).
+AXES_TOLERANCE = 1e-9
 
 #: Output groups that depend on the accelerations, hence directly on the aerodynamic inputs.
 ACCELERATION_OUTPUTS = ("motion.dV_dot", "motion.omega_dot", "loads.F", "loads.M")
@@ -176,11 +191,20 @@ class FlightDynamics6DOF(rt.GustromSlave):
         self.add_real("max_step", d["max_step"], causality=par, unit="s", description="largest internal RK4 step")
         self.aero_f = rt.names("aero.F", 3)
         self.aero_m = rt.names("aero.M", 3)
-        self.input_names = frozenset((*self.aero_f, *self.aero_m))
         for i, name in enumerate(self.aero_f):
             self.add_real(name, 0.0, causality=inp, unit="N", description=f"perturbation aerodynamic force, body axis {i + 1} (without apparent mass)")
         for i, name in enumerate(self.aero_m):
             self.add_real(name, 0.0, causality=inp, unit="N.m", description=f"perturbation aerodynamic moment about the CG, body axis {i + 1} (without apparent mass)")
+        self.stations = tuple((str(n), str(a)) for n, a in self.options.get("stations", []))
+        station_starts, station_outputs = station_load_variables(self.stations, (*self.aero_f, *self.aero_m))
+        for var in station_starts:
+            self.add_real(var.signal.name, var.start, causality=par if var.causality == "parameter" else inp,
+                          unit=var.signal.unit, description=var.signal.description)
+        self.station_inputs = [[f"{AERO_STATION_PREFIX}{n}.{c}" for c in STATION_LOAD_NAMES[a]] for n, a in self.stations]
+        self.station_parameters = [[v.signal.name for v in station_starts
+                                    if v.causality == "parameter" and v.signal.name.startswith(f"{n}.")]
+                                   for n, _ in self.stations]
+        self.input_names = frozenset((*self.aero_f, *self.aero_m, *(n for row in self.station_inputs for n in row)))
         outputs = [("position", 3, "m", "Earth-axis position (x north, y east, z down)"),
                    ("quaternion", 4, "1", "attitude quaternion body->Earth (scalar first)"),
                    ("euler", 3, "rad", "Euler angles (phi, theta, psi)"),
@@ -210,6 +234,11 @@ class FlightDynamics6DOF(rt.GustromSlave):
                 self.add_real(name, 0.0, causality=out, unit=unit, **(feedthrough if direct else {"depends_on": ()}),
                               getter=(lambda n=name: self.acceleration_output(n)) if direct else None,
                               description=f"{text}, component {i + 1}")
+        self.station_outputs = [var.signal.name for var in station_outputs]
+        for var in station_outputs:
+            self.add_real(var.signal.name, 0.0, causality=out, unit=var.signal.unit, depends_on=var.depends_on,
+                          getter=lambda n=var.signal.name: self.acceleration_output(n),
+                          description=var.signal.description)
         self.finish_registration()
         self.state: Vector = []
         self.accelerations_stale = False
@@ -259,6 +288,26 @@ class FlightDynamics6DOF(rt.GustromSlave):
             self.m_inv = [[float(x) for x in row] for row in inv]
             self.m_add = [[float(v[self.added[i][j]]) for j in range(6)] for i in range(6)]
             self._matrix_key = key
+        self.check_stations()
+
+    def check_stations(self) -> None:
+        """The stations' parameters: finite, mass >= 0, axes a rotation (:data:`AXES_TOLERANCE`)."""
+        v = self.values
+        key = tuple(v[n] for names in self.station_parameters for n in names)
+        if key == getattr(self, "_station_key", None):
+            return
+        self.station_inertia, self.station_added_mass = [], []
+        for (station, _), names in zip(self.stations, self.station_parameters):
+            x = np.array([rt.check_finite(n, v[n]) for n in names])
+            if x[0] < 0.0:
+                raise rt.ParameterError(f"'{station}.mass' must be >= 0, got {x[0]!r} kg")
+            axes = x[16:25].reshape(3, 3)
+            if np.max(np.abs(axes @ axes.T - np.eye(3))) > AXES_TOLERANCE or np.linalg.det(axes) < 0.0:
+                raise rt.ParameterError(f"'{station}.axes' is not a rotation (orthonormal rows, determinant +1 "
+                                        f"within {AXES_TOLERANCE:g})")
+            self.station_inertia.append(StationInertia(float(x[0]), x[1:4], x[4:13].reshape(3, 3), x[13:16], axes))
+            self.station_added_mass.append(x[25:61].reshape(6, 6))
+        self._station_key = key
 
     def start(self) -> None:
         v = self.values
@@ -356,7 +405,26 @@ class FlightDynamics6DOF(rt.GustromSlave):
                            "loads.F": loads[0:3], "loads.M": loads[3:6]})
         f_aero_z = v[self.trim_f[2]] + loads[2]
         v["load_factor"] = -(f_aero_z + thrust_body(x[3:7], v["thrust"])[2]) / (v["mass"] * v["g"])
+        if self.stations:
+            self.publish_station_loads(x, acc)
         self.accelerations_stale = False
+
+    def publish_station_loads(self, x: Vector, acc: Vector) -> None:
+        """The station outputs: aerodynamic input − M_s ν̇ + the inertial increment
+        (:func:`gustrom.core.station_inertia.inertial_loads` at a_cg = ν̇ + ω × ν, gravity from the trim's)."""
+        v = self.values
+        nu, omega, nu_dot = np.array(x[7:10]), np.array(x[10:13]), np.array(acc)
+        a_cg = nu_dot[:3] + np.cross(omega, nu)
+        g = (0.0, 0.0, v["g"])
+        trim = kin.quaternion_from_euler((0.0, v["alpha0"], 0.0))
+        d_gravity = np.subtract(kin.body_from_earth(x[3:7], g), kin.body_from_earth(trim, g))
+        k = 0
+        for inputs, st, m_s in zip(self.station_inputs, self.station_inertia, self.station_added_mass):
+            total = np.array([v[n] for n in inputs]) - m_s @ nu_dot
+            total += inertial_loads(st, a_cg, nu_dot[3:], d_gravity, omega)
+            for value in total:
+                v[self.station_outputs[k]] = float(value)
+                k += 1
 
     def _store(self, name: str, value: float, cast) -> None:
         super()._store(name, value, cast)

@@ -13,7 +13,9 @@ rate — the GustGenerator outputs of the same names. The outputs
 perturbations about the CG ``aero.F[1..3]``, ``aero.M[1..3]`` without the apparent-mass term
 (FlightDynamics6DOF carries it as its ``added_mass``) — FlightDynamics6DOF's input names —, and,
 linear in them, ``CL``, ``Cm`` and ``gaf[1..6]`` (without the turning of the trim loads, which
-the 6-DOF block rotates with the body).
+the 6-DOF block rotates with the body), and for each monitoring station of the build the aerodynamic part
+of its loads without the apparent-mass term, ``aero.<station>.<component>`` — FlightDynamics6DOF's inputs
+of those names, to which it adds the apparent-mass and inertial parts.
 
 Calculated parameters: ``station.x[i]`` and ``added_mass[i,j]`` (the ROM's 6 × 6 apparent-mass
 matrix M_add, informational: copy it to FlightDynamics6DOF's parameters of the same names).
@@ -25,8 +27,8 @@ import numpy as np
 from pythonfmu.enums import Fmi2Causality, Fmi2Variability
 
 from ..core.linear_model import LinearModel, ModelFileError
-from ..core.signals import (AERO_ROM_SIGNALS, AERO_ROM_VARIABLES, MOTION_INPUTS, MOTION_RATES, Signal,
-                            added_mass_parameter)
+from ..core.signals import (AERO_ROM_SIGNALS, MOTION_INPUTS, MOTION_RATES, Signal, added_mass_parameter,
+                            aero_rom_variables, station_signals)
 from . import _fmu_runtime as rt
 from . import _linear_rom_slave as lrs
 
@@ -47,7 +49,9 @@ class GustROM(lrs.LinearRomSlave):
         return MOTION_INPUTS + self.gust_values, MOTION_RATES + self.gust_rates
 
     def output_variables(self) -> list[lrs.Output]:
-        return [(s.name, AERO_ROM_VARIABLES[s.name], s.unit, s.description) for s in AERO_ROM_SIGNALS]
+        names = aero_rom_variables(self.stations)
+        signals = AERO_ROM_SIGNALS + station_signals(self.stations, aerodynamic_only=True)
+        return [(s.name, names[s.name], s.unit, s.description) for s in signals]
 
     def register_parameters(self) -> None:
         super().register_parameters()

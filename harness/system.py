@@ -20,7 +20,9 @@ reference's column names and units (``OUT/reference/<case>.csv``):
   angle rates from (p, q, r); F, M = ``loads.F``/``loads.M`` (complete perturbation loads, with
   the apparent mass); load_factor = −ΔF_z/(m g) (the FOM's aerodynamic increment). CL, Cm and the
   generalised forces are not reconstructed for the split system (GustROM's own CL, Cm, gaf
-  exclude the apparent mass and the turning of the trim loads).
+  exclude the apparent mass and the turning of the trim loads); the monitoring-station loads
+  ``<station>.<component>`` from FlightDynamics6DOF's outputs of those names (GustROM's aerodynamic
+  part plus the apparent-mass and inertial parts, docs/design.md §7.2).
 """
 from __future__ import annotations
 
@@ -36,7 +38,7 @@ from gustrom.core import gust
 from gustrom.core.errors import InputError
 from gustrom.core.kinematics import earth_from_body, euler_rates
 from gustrom.core.linear_model import LinearModel
-from gustrom.core.signals import COUPLED_ROM_VARIABLES, unit
+from gustrom.core.signals import SIGNALS, Signal, coupled_rom_variables, station_signals
 from gustrom.core.trace import Trace, read_csv
 
 from gustrom.builder.export.fmu_sets import BLOCK_NAMES, FOLDERS
@@ -111,6 +113,9 @@ class GustSystem:
         self.cases = read_cases(self.out, self.summary)
         fd = start_values(self.fmus["FlightDynamics6DOF"])
         self.trim = {k: fd[k] for k in ("U0", "alpha0", "altitude0", "mass", "g")}
+        #: The monitoring stations (name, axes kind) whose loads both systems output and the cases compare.
+        self.stations = tuple((s.name, s.axes) for s in self.summary.fom.stations)
+        self.station_signals: tuple[Signal, ...] = station_signals(self.stations)
 
     def case(self, name: str) -> Case:
         for c in self.cases:
@@ -184,10 +189,10 @@ class GustSystem:
         calling order ``scheme`` (default :data:`DEFAULT_SCHEME`); ``preload_libpython`` as in :meth:`open`."""
         h = case.dt if h is None else h
         t_end = case.t_end if t_end is None else t_end
-        record = split_record() if system == "split" else coupled_record()
+        record = split_record(self.stations) if system == "split" else coupled_record(self.stations)
         with self.open(system, case, scheme, master, preload_libpython) as engine:
             result = engine.run(self.start_values(system, case), t_end, h, record)
-        trace = self.split_trace(result) if system == "split" else coupled_trace(result)
+        trace = self.split_trace(result) if system == "split" else coupled_trace(result, self.stations)
         return trace, result
 
     def split_trace(self, r: Result) -> Trace:
@@ -209,7 +214,8 @@ class GustSystem:
             cols[f"F{ax}"] = r[fd, f"loads.F[{i}]"]
             cols[f"M{ax}"] = r[fd, f"loads.M[{i}]"]
         cols["load_factor"] = -cols["Fz"] / (tr["mass"] * tr["g"])
-        return Trace(t, cols, {k: unit(k) for k in cols})
+        cols.update({s.name: r[fd, s.name] for s in self.station_signals})
+        return Trace(t, cols, units_of(cols, self.stations))
 
 
 def read_cases(out: Path, summary: BuildSummary) -> list[Case]:
@@ -250,23 +256,31 @@ def station_gust(gs: GustSystem, case: Case, station_x: np.ndarray, time: np.nda
     return gust.UP_GUST_SIGN * u, gust.UP_GUST_SIGN * speed * du_ds
 
 
-def split_record() -> list[tuple[str, str]]:
+def split_record(stations: tuple[tuple[str, str], ...] = ()) -> list[tuple[str, str]]:
+    """The FlightDynamics6DOF outputs a split run records (with the loads of the monitoring ``stations``)."""
     fd = "FlightDynamics6DOF"
     names = [f"position[{i}]" for i in (1, 2, 3)] + [f"euler[{i}]" for i in (1, 2, 3)]
     names += [f"quaternion[{i}]" for i in (1, 2, 3, 4)] + [f"velocity[{i}]" for i in (1, 2, 3)]
     names += [f"rates[{i}]" for i in (1, 2, 3)] + [f"loads.F[{i}]" for i in (1, 2, 3)]
-    names += [f"loads.M[{i}]" for i in (1, 2, 3)]
+    names += [f"loads.M[{i}]" for i in (1, 2, 3)] + [s.name for s in station_signals(stations)]
     return [(fd, n) for n in names]
 
 
-def coupled_record() -> list[tuple[str, str]]:
-    return [("CoupledGustROM", fmu_name) for fmu_name in COUPLED_ROM_VARIABLES.values()]
+def coupled_record(stations: tuple[tuple[str, str], ...] = ()) -> list[tuple[str, str]]:
+    """The CoupledGustROM outputs a coupled run records (with the loads of the monitoring ``stations``)."""
+    return [("CoupledGustROM", fmu_name) for fmu_name in coupled_rom_variables(stations).values()]
 
 
-def coupled_trace(r: Result) -> Trace:
+def coupled_trace(r: Result, stations: tuple[tuple[str, str], ...] = ()) -> Trace:
     """FOM-column trace of a CoupledGustROM run (its outputs map one to one)."""
-    cols = {name: r["CoupledGustROM", fmu_name] for name, fmu_name in COUPLED_ROM_VARIABLES.items()}
-    return Trace(r.time, cols, {k: unit(k) for k in cols})
+    cols = {name: r["CoupledGustROM", fmu_name] for name, fmu_name in coupled_rom_variables(stations).items()}
+    return Trace(r.time, cols, units_of(cols, stations))
+
+
+def units_of(columns: Mapping[str, np.ndarray], stations: tuple[tuple[str, str], ...]) -> dict[str, str]:
+    """The SI unit of each trace column (the trace signals and the loads of ``stations``)."""
+    known = {**SIGNALS, **{s.name: s for s in station_signals(stations)}}
+    return {k: known[k].unit for k in columns}
 
 
 __all__ = ["GustSystem", "Case", "BuildOutputError", "read_cases", "SPLIT_ORDER", "COUPLED_ORDER",

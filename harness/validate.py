@@ -41,8 +41,8 @@ import numpy as np
 from tqdm import tqdm
 
 from gustrom.builder.pipeline.build import STAGE_BAR_FORMAT
-from gustrom.builder.pipeline.cases import compare as compare_traces, error_metrics
-from gustrom.builder.pipeline.documents import ComparisonRow, ConvergencePoint, ValidationDocument
+from gustrom.builder.pipeline.cases import compare as compare_traces, error_metrics, station_quantities
+from gustrom.builder.pipeline.documents import ComparisonRow, ConvergencePoint, ValidationDocument, condensed_rows
 from gustrom.builder.pipeline.output import add_to_manifest, write_text_atomic
 from gustrom.builder.pipeline.report import FMU_CONVERGENCE_FIGURE, fmu_figure_name, write_report
 from gustrom.core.trace import Trace
@@ -77,11 +77,12 @@ class Run:
     wall_s: float
 
 
-def compare(case: Case, comparison: str, ref: Trace, val: Trace, gated: bool) -> list[ComparisonRow]:
+def compare(gs: GustSystem, case: Case, comparison: str, ref: Trace, val: Trace, gated: bool) -> list[ComparisonRow]:
     """The rows of ``val`` against ``ref`` (the build's comparison, :func:`gustrom.builder.pipeline.cases.compare`,
-    with this comparison's tolerance)."""
-    rows = compare_traces(case.name, ref, val, comparison, QUANTITIES[case.direction], case.t_from,
-                          TOLERANCES[comparison])
+    with this comparison's tolerance): the case's quantities, then the monitoring-station loads that are not
+    symmetry zeros in ``ref`` (:func:`~gustrom.builder.pipeline.cases.station_quantities`)."""
+    quantities = QUANTITIES[case.direction] + station_quantities(gs.station_signals, ref, case.t_from)
+    rows = compare_traces(case.name, ref, val, comparison, quantities, case.t_from, TOLERANCES[comparison])
     return [ComparisonRow(**{k: v for k, v in r.items() if k not in ("rom", "from_s")}, comparison=comparison,
                           gated=gated) for r in rows]
 
@@ -100,9 +101,9 @@ def validate_cases(gs: GustSystem, progress: tqdm | None = None,
             if progress:
                 progress.update(1)
             rows += other_masters_rows(gs, system, case, ref, trace, masters, progress)
-        rows += compare(case, "split vs FOM", ref, runs[case.name]["split"].trace, case.gated)
-        rows += compare(case, "coupled vs FOM", ref, runs[case.name]["coupled"].trace, case.gated)
-        rows += compare(case, "split vs coupled", runs[case.name]["coupled"].trace, runs[case.name]["split"].trace,
+        rows += compare(gs, case, "split vs FOM", ref, runs[case.name]["split"].trace, case.gated)
+        rows += compare(gs, case, "coupled vs FOM", ref, runs[case.name]["coupled"].trace, case.gated)
+        rows += compare(gs, case, "split vs coupled", runs[case.name]["coupled"].trace, runs[case.name]["split"].trace,
                         case.gated)
     return rows, runs
 
@@ -117,12 +118,12 @@ def other_masters_rows(gs: GustSystem, system: str, case: Case, ref: Trace, fmpy
         scheme = DEFAULT_SCHEME[master]
         twin = fmpy_trace if scheme == DEFAULT_SCHEME["fmpy"] else gs.run(system, case, scheme=scheme)[0]
         trace, _ = gs.run(system, case, master=master)
-        rows += compare(case, f"{system}: {master} vs fmpy", twin, trace, True)
+        rows += compare(gs, case, f"{system}: {master} vs fmpy", twin, trace, True)
         k = FOM_STEP_DIVISOR[master]
         if k > 1:
             fine, _ = gs.run(system, case, h=case.dt / k, master=master)
             trace = Trace(fine.time[::k], {q: v[::k] for q, v in fine.columns.items()}, fine.units)
-        rows += compare(case, f"{system} vs FOM ({master})", ref, trace, case.gated)
+        rows += compare(gs, case, f"{system} vs FOM ({master})", ref, trace, case.gated)
         if progress:
             progress.update(1)
     return rows
@@ -169,7 +170,8 @@ def ssp_check(gs: GustSystem, ssp: Path) -> list[ComparisonRow]:
     if not ssp.is_file():
         raise BuildOutputError(f"{ssp} not found (rebuild with `gustrom build`)")
     case = gs.case(SSP_CASE)
-    paths = {"Fz": ("FlightDynamics6DOF", "loads.F[3]"), "My": ("FlightDynamics6DOF", "loads.M[2]")}
+    paths = {"Fz": ("FlightDynamics6DOF", "loads.F[3]"), "My": ("FlightDynamics6DOF", "loads.M[2]"),
+             **{s.name: ("FlightDynamics6DOF", s.name) for s in gs.station_signals[3:4]}}  # the first bending
     fmpy_run = simulate_ssp_file(ssp, stop_time=min(case.t_end, SSP_T_END), step_size=case.dt)
     t_end = float(fmpy_run["time"][-1])
     mine, _ = gs.run("split", case, scheme=SCHEME, t_end=t_end)
@@ -243,11 +245,14 @@ def passed(rows: list[ComparisonRow], conv: list[ConvergencePoint]) -> bool:
 
 
 def format_table(doc: ValidationDocument) -> str:
-    """Plain-text table of every comparison and the convergence study."""
-    lines = [f"{'case':16s} {'comparison':17s} {'quantity':12s} {'peak err':>9s} {'NRMSE':>9s} "
+    """Plain-text table of every comparison (a case's monitoring-station rows as one, the worst, as in the
+    build's table: :func:`~gustrom.builder.pipeline.documents.condensed_rows`) and the convergence study."""
+    rows = condensed_rows(doc.cases)
+    width = max([12] + [len(r.quantity) for r in rows])
+    lines = [f"{'case':16s} {'comparison':17s} {'quantity':{width}s} {'peak err':>9s} {'NRMSE':>9s} "
              f"{'t shift':>9s} {'tol':>6s}  result"]
-    for r in doc.cases:
-        lines.append(f"{r.case:16s} {r.comparison:17s} {r.quantity:12s} {100 * r.peak_rel_error:8.3f}% "
+    for r in rows:
+        lines.append(f"{r.case:16s} {r.comparison:17s} {r.quantity:{width}s} {100 * r.peak_rel_error:8.3f}% "
                      f"{100 * r.nrmse:8.3f}% {1000 * r.peak_time_shift_s:7.2f}ms {100 * r.tolerance:5.1f}%  "
                      f"{r.verdict}")
     if doc.convergence:

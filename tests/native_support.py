@@ -22,24 +22,28 @@ from fmu_driver import _KEEP_ALIVE, NativeDriver, fails, fmi2_callbacks, random_
 
 from gustrom.builder.export import fmu_export, native_fmu
 from gustrom.core.linear_model import LinearModel
-from gustrom.core.signals import AERO_ROM_SIGNALS, MOTION_INPUTS, MOTION_RATES, TRACE_SIGNALS, gust_inputs
+from gustrom.core.signals import (AERO_ROM_SIGNALS, MOTION_INPUTS, MOTION_RATES, TRACE_SIGNALS, gust_inputs,
+                                  station_signals)
 
 NG = 3
 STATIONS = np.array([8.0, -1.5, -12.0])
+#: Two monitoring stations, one of each kind of axes, whose loads the ROMs of :func:`small_model` output.
+LOAD_STATIONS = (("wing_root", "local"), ("fin", "body"))
 W, WD = gust_inputs("vertical", NG)
 NATIVE_DIR = Path(__file__).resolve().parents[1] / "fmus" / "native"
 HOST_SOURCE = Path(__file__).with_name("native_host.c")
 
 
 def small_model(kind: str, seed: int = 3) -> LinearModel:
-    """A random stable model of a ROM block (CoupledGustROM: non-zero initial map; GustROM: B' = 0 and an output
-    without feedthrough, as in test_fmu_rom_common)."""
+    """A random stable model of a ROM block with the loads of :data:`LOAD_STATIONS` (CoupledGustROM: non-zero
+    initial map; GustROM: B' = 0 and an output without feedthrough, as in test_fmu_rom_common)."""
     rng = np.random.default_rng(seed + 100)
     if kind == "coupled":
-        return random_model(W, WD, TRACE_SIGNALS, 6, seed, {"station_x": STATIONS,
+        return random_model(W, WD, TRACE_SIGNALS + station_signals(LOAD_STATIONS), 6, seed, {"station_x": STATIONS,
                             "initial_map": rng.standard_normal((6, 6))}, {"direction": "vertical"})
     quiet = [k for k, s in enumerate(AERO_ROM_SIGNALS) if s.name == "Mz"]
-    return random_model(MOTION_INPUTS + W, MOTION_RATES + WD, AERO_ROM_SIGNALS, 5, seed,
+    outputs = AERO_ROM_SIGNALS + station_signals(LOAD_STATIONS, aerodynamic_only=True)
+    return random_model(MOTION_INPUTS + W, MOTION_RATES + WD, outputs, 5, seed,
                         {"station_x": STATIONS, "added_mass": rng.standard_normal((6, 6))}, {"direction": "vertical"},
                         quiet, b_rate_scale=0.0)
 
@@ -116,21 +120,21 @@ class NativeRom(NativeFmus):
 
 class NativeValueBlock(NativeFmus):
     """The native FMUs and the pythonfmu FMU of a GustGenerator ("gust_generator", ``n_stations``) or a
-    FlightDynamics6DOF ("flight_dynamics") built with ``start_values``."""
+    FlightDynamics6DOF ("flight_dynamics", with the monitoring ``load_stations``) built with ``start_values``."""
 
     def __init__(self, kind: str, root: Path, start_values: dict | None = None, n_stations: int = 3,
-                 python: bool = True) -> None:
+                 python: bool = True, load_stations: tuple[tuple[str, str], ...] = ()) -> None:
         gust = kind == "gust_generator"
 
         def native(out: Path, version: int) -> Path:
             if gust:
                 return native_fmu.build_native_gust_generator(out, n_stations, start_values, version)
-            return native_fmu.build_native_flight_dynamics(out, start_values, version)
+            return native_fmu.build_native_flight_dynamics(out, start_values, version, load_stations)
 
         def py(out: Path) -> Path:
             if gust:
                 return fmu_export.build_gust_generator(out, n_stations=n_stations, start_values=start_values)
-            return fmu_export.build_flight_dynamics(out, start_values=start_values)
+            return fmu_export.build_flight_dynamics(out, start_values=start_values, stations=load_stations)
 
         super().__init__(kind, root, native, py if python else None)
         self.start_values = dict(start_values or {})

@@ -503,6 +503,10 @@ CASES.update({
     "station name not a column name": (_st(1, "name")("wing 25"),
                                        r"^monitoring_station\[1\]\.name: 'wing 25' is not a name of letters, digits "
                                        r"and underscores"),
+    "station name longer than 24 characters": (_st(1, "name")("w" * 25),
+                                               r"^monitoring_station\[1\]\.name: 'w{25}' is not a name of letters, "
+                                               r"digits and underscores \(not starting with a digit\) of at most 24 "
+                                               r"characters"),
     "duplicate station names": (_st(5, "name")("wing_50"),
                                 r"^monitoring_station\[5\]\.name: duplicate station name 'wing_50' "
                                 r"\(also monitoring_station\[2\]\)"),

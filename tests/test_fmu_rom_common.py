@@ -17,18 +17,22 @@ from fmu_driver import (Pool, expect_init_input_error, expect_step_error, max_re
                         rate_hold_reference, run_held, van_loan)
 
 from gustrom.builder.export.fmu_export import FmuExportError, build_coupled_rom, build_gust_rom
-from gustrom.core.signals import (AERO_ROM_SIGNALS, AERO_ROM_VARIABLES, COUPLED_ROM_VARIABLES, GAF_UNIT, MOTION_INPUTS,
-                                  MOTION_RATES, TRACE_SIGNALS, gust_inputs)
+from gustrom.core.signals import (AERO_ROM_SIGNALS, GAF_UNIT, MOTION_INPUTS, MOTION_RATES, TRACE_SIGNALS,
+                                  aero_rom_variables, coupled_rom_variables, gust_inputs, station_signals)
 
 NG = 3
 STATIONS = np.array([8.0, -1.5, -12.0])
 W, WD = gust_inputs("vertical", NG)
+#: The monitoring stations whose loads the models output (one of each kind of axes).
+LOADS = (("wing_root", "local"), ("fin", "body"))
 KINDS = {
     # kind: (builder, resource, variables, model inputs, rates, outputs, extras, quiet output, B' scale)
-    "coupled": (build_coupled_rom, "coupled_rom.npz", COUPLED_ROM_VARIABLES, W, WD, TRACE_SIGNALS,
-                {"station_x": STATIONS, "initial_map": np.zeros((6, 6))}, None, 0.1),
-    "aero": (build_gust_rom, "gust_rom.npz", AERO_ROM_VARIABLES, MOTION_INPUTS + W, MOTION_RATES + WD,
-             AERO_ROM_SIGNALS, {"station_x": STATIONS, "added_mass": np.eye(6)}, "Mz", 0.0),
+    "coupled": (build_coupled_rom, "coupled_rom.npz", coupled_rom_variables(LOADS), W, WD,
+                TRACE_SIGNALS + station_signals(LOADS), {"station_x": STATIONS, "initial_map": np.zeros((6, 6))},
+                None, 0.1),
+    "aero": (build_gust_rom, "gust_rom.npz", aero_rom_variables(LOADS), MOTION_INPUTS + W, MOTION_RATES + WD,
+             AERO_ROM_SIGNALS + station_signals(LOADS, aerodynamic_only=True),
+             {"station_x": STATIONS, "added_mass": np.eye(6)}, "Mz", 0.0),
 }
 POOL = Pool()
 

@@ -240,6 +240,22 @@ def _one_more_input(payload: bytearray) -> bytearray:
     return payload
 
 
+def _station_name_with_a_dash(payload: bytearray) -> bytearray:
+    payload[-2 * native_fmu.STATION_ENTRY + 6] = ord("-")     # the third character of the first station's name
+    return payload
+
+
+def _station_axes_kind_2(payload: bytearray) -> bytearray:
+    k = len(payload) - native_fmu.STATION_ENTRY               # the last station
+    payload[k:k + 4] = struct.pack("<I", 2)
+    return payload
+
+
+def _one_station_fewer(payload: bytearray) -> bytearray:
+    payload[28:32] = struct.pack("<I", struct.unpack("<I", payload[28:32])[0] - 1)
+    return payload[:-native_fmu.STATION_ENTRY]
+
+
 @pytest.mark.parametrize("version", VERSIONS)
 def test_damaged_replaced_or_inconsistent_resources_are_refused(rom, version, tmp_path) -> None:
     resource = (rom.fmi[version].unz / "resources" / native_fmu.RESOURCE_FILE).read_bytes()
@@ -260,6 +276,9 @@ def test_damaged_replaced_or_inconsistent_resources_are_refused(rom, version, tm
         (rewrite_payload(resource, _first_block_one_larger), True, "the diagonal blocks add up to"),
         (rewrite_payload(resource, _rank_zero), True, "input rank 0"),
         (rewrite_payload(resource, _one_more_input), True, "inputs"),
+        (rewrite_payload(resource, _station_name_with_a_dash), True, "monitoring station 1: the name holds a character"),
+        (rewrite_payload(resource, _station_axes_kind_2), True, "monitoring station 2: axes kind 2 is neither"),
+        (rewrite_payload(resource, _one_station_fewer), True, "gust stations and 1 monitoring stations has"),
         (bytes(header_v2) + hashlib.sha256(header_v2).digest(), True, "container version 2"),
     ]
     for k, (data, consistent, text) in enumerate(cases):

@@ -201,14 +201,15 @@ def test_a_resource_of_another_station_count_or_bad_start_values_is_refused(gust
         (gust, _field(0, 5), True, "a resource of another station count than modelDescription.xml"),
         (gust, _field(0, 3), True, "with 3 gust stations the block has 30 variables"),
         (gust, _field(0, 0), True, "0 gust stations: expected 1..250"),
-        (gust, _one_more_station, True, "payload of 152 bytes, 18 start values need 160"),
-        (gust, _field(3, 1), True, "the reserved header field is 1"),
+        (gust, _one_more_station, True, "payload of 152 bytes, 18 start values and 0 monitoring stations need 160"),
+        (gust, _field(3, 1), True, "1 monitoring stations: the block takes at most 0"),
         (gust, _start(10, 1.5), True, "the start value 1.5 of 'direction' is not an Int32"),
         (gust, _start(12, 2.0), True, "the start value 2 of 'allow_any_length' is not a Boolean"),
         (gust, _start(0, float("nan")), True, "the start value nan of 'H' is not finite"),
         (flight, _field(0, 1), True, "1 gust stations: the block has none"),
         (flight, _start(61, float("inf")), True, "the start value inf of 'aero.M[3]' is not finite"),
-        (flight, lambda p: p[:-8], True, "payload of 504 bytes, 62 start values need 512"),
+        (flight, lambda p: p[:-8], True, "payload of 504 bytes, 62 start values and 0 monitoring stations need 512"),
+        (flight, _field(3, 101), True, "101 monitoring stations: the block takes at most 100"),
     ]
     for k, (block, change, consistent, text) in enumerate(cases):
         resource = (block.fmi[version].unz / "resources" / native_fmu.RESOURCE_FILE).read_bytes()

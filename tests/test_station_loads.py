@@ -17,7 +17,7 @@ from gustrom.builder.fom.station_loads import external_loads, gravity_body, iner
 from gustrom.builder.fom.time_domain import simulate_fom, stack_outputs
 from gustrom.builder.pipeline.cases import fom_gust
 from gustrom.core.atmosphere import G0
-from gustrom.core.signals import COUPLED_ROM_VARIABLES, TRACE_NAMES
+from gustrom.core.signals import TRACE_NAMES, coupled_rom_variables, stations_of
 from gustrom.core.trace import read_csv
 
 WING_STATIONS = ("wing_root", "wing_25", "wing_50", "wing_75")
@@ -266,6 +266,6 @@ def test_coarse_build_gates_every_station_load_and_the_fmus_keep_their_outputs(c
     for fmu in fmus:
         md = fmpy.read_model_description(str(fmu))
         outputs = [v.name for v in md.modelVariables if v.causality == "output" and not v.name.startswith("_")]
-        assert outputs == list(COUPLED_ROM_VARIABLES.values()), fmu
+        assert outputs == list(coupled_rom_variables(stations_of(model.output_names)).values()), fmu
     reference = json.loads((out / "summary.json").read_text())["cases"][0]["reference"]
     assert "wing_root.shear" in read_csv(out / reference).names

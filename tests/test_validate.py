@@ -38,6 +38,20 @@ def test_all_tolerances_hold_on_the_coarse_build(validated) -> None:
         assert r.passed == (r.nrmse <= r.tolerance and r.peak_rel_error <= r.tolerance)
 
 
+def test_both_systems_are_gated_on_the_monitoring_station_loads(validated) -> None:
+    _, doc = validated
+    wing = {f"wing_{s}.{c}" for s in ("root", "25", "50", "75") for c in ("shear", "bending", "torque")}
+    for system, tolerance in (("split", 0.02), ("coupled", 0.01)):
+        for case in ("initial_pitch", "gust_H9", "gust_H58", "gust_H107"):
+            rows = [r for r in doc.cases if r.case == case and r.comparison == f"{system} vs FOM" and "." in r.quantity]
+            assert wing <= {r.quantity for r in rows} and "vtail_root.shear" not in {r.quantity for r in rows}
+            assert all(r.gated and r.passed and r.tolerance == tolerance for r in rows), (system, case)
+        worst = max((r for r in doc.cases if r.comparison == f"{system} vs FOM" and "." in r.quantity and r.gated),
+                    key=lambda r: max(r.peak_rel_error, r.nrmse))
+        print(f"\n{system} vs FOM, station loads: worst {worst.case}/{worst.quantity} peak "
+              f"{100 * worst.peak_rel_error:.3f} %, NRMSE {100 * worst.nrmse:.3f} %")
+
+
 def test_json_document_has_the_documented_fields(validated) -> None:
     out, doc = validated
     on_disk = json.loads((out / "validation.json").read_text())

@@ -168,7 +168,11 @@ __all__ = [
 SPAN_SPACINGS = ("uniform", "cosine", "sine", "-sine")
 CHORD_SPACINGS = ("uniform", "cosine")
 STATION_SIDES = ("right", "left")
-STATION_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # a station names trace columns '<station>.<component>'
+#: A station names trace columns and FMU variables '<station>.<component>'; 24 characters at most keep every
+#: FMU variable of a station within the native FMUs' 47-character names ('aero.<station>.M_normal',
+#: '<station>.added_mass[6,6]').
+STATION_NAME_MAX = 24
+STATION_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,%d}" % (STATION_NAME_MAX - 1))
 STATION_AXES = ("body", "local")
 DEFAULT_MASS_AXIS = 0.40     # chord fraction of a surface's mass line when mass_axis is not given
 DEFAULT_STATION_AXIS = 0.25  # chord fraction of a station's reference point on a massless surface
@@ -765,7 +769,8 @@ def _parse_station(t: Any, path: str, surfaces: dict[str, Surface]) -> Monitorin
     name = _string(_required(t, "name", path), f"{path}.name")
     if not STATION_NAME.fullmatch(name):
         raise field_error(f"{path}.name", f"{name!r} is not a name of letters, digits and underscores (not starting "
-                          "with a digit): it names the trace columns '<station>.<component>'")
+                          f"with a digit) of at most {STATION_NAME_MAX} characters: it names the trace columns and FMU "
+                          "variables '<station>.<component>'")
     surface = _surface_ref(_required(t, "surface", path), f"{path}.surface", surfaces)
     fraction = _fraction(_required(t, "span_fraction", path), f"{path}.span_fraction", upper_open=True)
     side = _choice(t["side"], f"{path}.side", STATION_SIDES, "side") if "side" in t else "right"

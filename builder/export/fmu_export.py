@@ -48,14 +48,14 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Any, Callable, Mapping, Optional, Sequence, Union
 from xml.etree import ElementTree as ET
 
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
 from gustrom.core.linear_model import LinearModel, ModelFileError
-from gustrom.core.signals import AERO_ROM_VARIABLES, COUPLED_ROM_VARIABLES, GAF_UNIT
+from gustrom.core.signals import GAF_UNIT, aero_rom_variables, coupled_rom_variables, stations_of
 
 from .fmi_common import (SI_UNITS, FmuExportError, UnitExponents, c_compiler, deterministic_zip, serialise_xml,
                          unit_definitions as unit_definitions_node, update_hash)
@@ -405,9 +405,13 @@ def build_gust_generator(out_dir: Path, *, n_stations: int = 8, start_values: Op
                      options=options, **kwargs)
 
 
-def build_flight_dynamics(out_dir: Path, *, start_values: Optional[Mapping[str, Any]] = None, **kwargs: Any) -> Path:
-    """Build ``FlightDynamics6DOF.fmu`` (optional start values, e.g. the aircraft's mass and trim)."""
-    options = {"start_values": dict(start_values)} if start_values else {}
+def build_flight_dynamics(out_dir: Path, *, start_values: Optional[Mapping[str, Any]] = None,
+                          stations: Sequence[tuple[str, str]] = (), **kwargs: Any) -> Path:
+    """Build ``FlightDynamics6DOF.fmu`` (optional start values, e.g. the aircraft's mass and trim) with the
+    loads of the monitoring ``stations`` (name, axes kind; their parameters among the start values)."""
+    options: dict[str, Any] = {"start_values": dict(start_values)} if start_values else {}
+    if stations:
+        options["stations"] = [[str(n), str(a)] for n, a in stations]
     return build_fmu("flight_dynamics:FlightDynamics6DOF", out_dir, module_prefix="gustrom_flightdyn",
                      options=options, **kwargs)
 
@@ -421,31 +425,34 @@ __all__ = ["build_fmu", "build_gust_generator", "build_flight_dynamics", "FmuExp
 def build_coupled_rom(out_dir: Path, model_file: Path, **kwargs: Any) -> Path:
     """``CoupledGustROM.fmu`` (``gustrom.fmus.coupled_rom``) from a combined-ROM model file of the build."""
     kwargs.setdefault("module_prefix", "gustrom_coupledrom")
-    return _build_rom_fmu("coupled_rom:CoupledGustROM", "coupled_rom.npz", COUPLED_ROM_VARIABLES, out_dir,
+    return _build_rom_fmu("coupled_rom:CoupledGustROM", "coupled_rom.npz", coupled_rom_variables, out_dir,
                           model_file, **kwargs)
 
 
 def build_gust_rom(out_dir: Path, model_file: Path, **kwargs: Any) -> Path:
     """``GustROM.fmu`` (``gustrom.fmus.gust_rom``) from the aerodynamic-ROM model file of the build."""
     kwargs.setdefault("module_prefix", "gustrom_gustrom")
-    return _build_rom_fmu("gust_rom:GustROM", "gust_rom.npz", AERO_ROM_VARIABLES, out_dir, model_file, **kwargs)
+    return _build_rom_fmu("gust_rom:GustROM", "gust_rom.npz", aero_rom_variables, out_dir, model_file, **kwargs)
 
 
-def _build_rom_fmu(slave: str, resource_name: str, variables: Mapping[str, str], out_dir: Path, model_file: Path,
-                   **kwargs: Any) -> Path:
-    """A ROM FMU around a checked :class:`LinearModel` file; ``variables`` maps its outputs to FMU names.
+def _build_rom_fmu(slave: str, resource_name: str, variables: Callable[[Sequence[tuple[str, str]]], dict[str, str]],
+                   out_dir: Path, model_file: Path, **kwargs: Any) -> Path:
+    """A ROM FMU around a checked :class:`LinearModel` file; ``variables(stations)`` maps its outputs to FMU names.
 
-    The FMU publishes exactly the outputs of ``variables``: a model with more (the build's ROMs also
-    output the monitoring-station loads) travels with those rows only (:meth:`LinearModel.select_outputs`).
-    The model travels as the canonical resource ``resource_name`` whose SHA-256 the options
-    record (checked at instantiation), with the number and positions of the gust stations, the
-    direction and the order; the output dependencies are the model's direct feedthrough; the GAF
+    The FMU publishes the outputs of ``variables`` for the monitoring stations of the model
+    (:func:`gustrom.core.signals.stations_of` its outputs; their names travel in the options), in that order
+    (:meth:`LinearModel.select_outputs`). The model travels as the canonical resource ``resource_name`` whose
+    SHA-256 the options record (checked at instantiation), with the number and positions of the gust
+    stations, the direction and the order; the output dependencies are the model's direct feedthrough; the GAF
     unit ``N/kg^0.5`` is declared without ``BaseUnit`` (no integer SI exponents; allowed by FMI 2.0).
     ``kwargs`` go to :func:`build_fmu`.
     """
     try:
-        model = LinearModel.load(model_file).select_outputs(list(variables))
-    except ModelFileError as exc:
+        model = LinearModel.load(model_file)
+        stations = stations_of(model.output_names)
+        names = variables(stations)
+        model = model.select_outputs(list(names))
+    except (ModelFileError, ValueError) as exc:
         raise FmuExportError(str(exc)) from None
     if "station_x" not in model.extras or "direction" not in model.info:
         raise FmuExportError(f"{model_file}: the model has no gust stations (extra 'station_x', info 'direction')")
@@ -453,8 +460,8 @@ def _build_rom_fmu(slave: str, resource_name: str, variables: Mapping[str, str],
     station_x = model.extras["station_x"]
     options = {"n_stations": int(station_x.size), "station_x": [float(x) for x in station_x],
                "direction": model.info["direction"], "rom_order": model.order, "rom_resource": resource_name,
-               "rom_sha256": hashlib.sha256(resource).hexdigest()}
-    dependencies = {variables[out]: deps for out, deps in model.feedthrough().items()}
+               "rom_sha256": hashlib.sha256(resource).hexdigest(), "stations": [[n, a] for n, a in stations]}
+    dependencies = {names[out]: deps for out, deps in model.feedthrough().items()}
     unit_definitions = {GAF_UNIT: None, **dict(kwargs.pop("unit_definitions", {}))}
     return build_fmu(slave, out_dir, resources={resource_name: resource}, options=options,
                      dependencies=dependencies, unit_definitions=unit_definitions, **kwargs)

@@ -31,7 +31,8 @@ class BlockData:
     aero_model: Path                         # OUT/rom/rom_aero.npz
     n_stations: int
     gust_generator: Mapping[str, float]      # airspeed, altitude, direction, station.x[i]
-    flight_dynamics: Mapping[str, float]     # mass, inertia, trim, added mass
+    flight_dynamics: Mapping[str, float]     # mass, inertia, trim, added mass, the stations' parameters
+    stations: tuple[tuple[str, str], ...] = ()   # monitoring stations (name, axes kind) of FlightDynamics6DOF
 
 
 @dataclass
@@ -70,7 +71,7 @@ def write_python_set(folder: Path, data: BlockData) -> list[Path]:
     return [fmu_export.build_coupled_rom(folder, data.coupled_model),
             fmu_export.build_gust_rom(folder, data.aero_model),
             fmu_export.build_gust_generator(folder, n_stations=data.n_stations, start_values=data.gust_generator),
-            fmu_export.build_flight_dynamics(folder, start_values=data.flight_dynamics)]
+            fmu_export.build_flight_dynamics(folder, start_values=data.flight_dynamics, stations=data.stations)]
 
 
 def write_native_set(folder: Path, data: BlockData, fmi_version: int) -> list[Path]:
@@ -78,7 +79,7 @@ def write_native_set(folder: Path, data: BlockData, fmi_version: int) -> list[Pa
     return [native_fmu.build_native_coupled_rom(folder, data.coupled_model, fmi_version),
             native_fmu.build_native_gust_rom(folder, data.aero_model, fmi_version),
             native_fmu.build_native_gust_generator(folder, data.n_stations, data.gust_generator, fmi_version),
-            native_fmu.build_native_flight_dynamics(folder, data.flight_dynamics, fmi_version)]
+            native_fmu.build_native_flight_dynamics(folder, data.flight_dynamics, fmi_version, data.stations)]
 
 
 def _relative(out: Path, paths: list[Path]) -> list[str]:

@@ -50,9 +50,9 @@ import numpy as np
 from gustrom.core.block_variables import (GUST_GENERATOR_STATIONS, BlockVariable, flight_dynamics_variables,
                                           gust_generator_variables, with_start_values)
 from gustrom.core.linear_model import LinearModel, ModelFileError
-from gustrom.core.signals import (AERO_ROM_SIGNALS, AERO_ROM_VARIABLES, COUPLED_ROM_VARIABLES, GAF_UNIT,
-                                  INITIAL_PARAMETERS, MOTION_INPUTS, MOTION_RATES, SIGNALS, Signal,
-                                  added_mass_parameter, gust_inputs, station_parameter)
+from gustrom.core.signals import (AERO_ROM_SIGNALS, GAF_UNIT, INITIAL_PARAMETERS, MOTION_INPUTS, MOTION_RATES,
+                                  SIGNALS, Signal, added_mass_parameter, aero_rom_variables, coupled_rom_variables,
+                                  gust_inputs, station_parameter, station_signals, stations_of)
 
 from .fmi_common import (SI_UNITS, FmuExportError, UnitExponents, c_compiler, deterministic_zip, serialise_xml,
                          unit_definitions, zig_cc)
@@ -74,8 +74,13 @@ LINK_FLAGS = ("-shared", "-Wl,--build-id=none")
 CROSS_COMPILE_FLAGS = (*COMPILE_FLAGS, "-ffp-contract=off")
 CROSS_LINK_FLAGS = ("-shared", "-s")
 _CORE_SOURCES = ("gustrom_runtime.c", "gustrom_blocks.c", "gustrom_linear_rom.c", "gustrom_values.c",
-                 "gustrom_gust_generator.c", "gustrom_flight_dynamics.c", "gustrom_linalg.c", "gustrom_sha256.c")
-_CORE_HEADERS = ("gustrom_block.h", "gustrom_runtime.h", "gustrom_values.h", "gustrom_linalg.h", "gustrom_sha256.h")
+                 "gustrom_gust_generator.c", "gustrom_flight_dynamics.c", "gustrom_stations.c", "gustrom_linalg.c",
+                 "gustrom_sha256.c")
+_CORE_HEADERS = ("gustrom_block.h", "gustrom_runtime.h", "gustrom_values.h", "gustrom_stations.h", "gustrom_linalg.h",
+                 "gustrom_sha256.h")
+#: Monitoring-station table entries (gustrom_stations.h): uint32 axes kind, then the NUL-padded name.
+STATION_ENTRY, STATION_NAME = 32, 28
+_STATION_AXES = {"body": 0, "local": 1}
 MAX_STATIONS = 250                     # gustrom_values.c / gustrom_gust_generator.c
 _API = {2: ("gustrom_fmi2.c", ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")),
         3: ("gustrom_fmi3.c", ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"))}
@@ -147,25 +152,45 @@ class Variable:
 # ---------------------------------------------------------------------------------------------
 # model, resource and token
 # ---------------------------------------------------------------------------------------------
-def block_signals(block: str, direction: str, n_stations: int) -> tuple[tuple[Signal, ...], tuple[Signal, ...],
-                                                                        list[tuple[str, Signal]]]:
-    """(inputs u, rate inputs, [(FMU output name, model output signal)]) of a ROM block."""
+def block_signals(block: str, direction: str, n_stations: int, stations: Sequence[tuple[str, str]] = ()
+                  ) -> tuple[tuple[Signal, ...], tuple[Signal, ...], list[tuple[str, Signal]]]:
+    """(inputs u, rate inputs, [(FMU output name, model output signal)]) of a ROM block with the loads of the
+    monitoring ``stations`` (name, axes kind)."""
     values, rates = gust_inputs(direction, n_stations)
     if block == "coupled":
-        return values, rates, [(fmu, SIGNALS[name]) for name, fmu in COUPLED_ROM_VARIABLES.items()]
-    return MOTION_INPUTS + values, MOTION_RATES + rates, [(AERO_ROM_VARIABLES[s.name], s) for s in AERO_ROM_SIGNALS]
+        signals = {**SIGNALS, **{s.name: s for s in station_signals(stations)}}
+        return values, rates, [(fmu, signals[name]) for name, fmu in coupled_rom_variables(stations).items()]
+    names = aero_rom_variables(stations)
+    outputs = AERO_ROM_SIGNALS + station_signals(stations, aerodynamic_only=True)
+    return MOTION_INPUTS + values, MOTION_RATES + rates, [(names[s.name], s) for s in outputs]
+
+
+def station_table(stations: Sequence[tuple[str, str]]) -> bytes:
+    """The station table of a payload (gustrom_stations.h) for ``stations`` (name, axes kind)."""
+    out = b""
+    for name, axes in stations:
+        raw = name.encode("ascii")
+        if len(raw) > STATION_NAME - 4:
+            raise FmuExportError(f"monitoring station {name!r}: names of at most {STATION_NAME - 4} characters")
+        out += struct.pack("<I", _STATION_AXES[axes]) + raw.ljust(STATION_NAME, b"\0")
+    return out
+
+
+def model_stations(model: LinearModel) -> tuple[tuple[str, str], ...]:
+    """The monitoring stations whose loads a model outputs (:func:`gustrom.core.signals.stations_of`)."""
+    return stations_of(model.output_names)
 
 
 def load_block_model(block: str, model_file: Path) -> LinearModel:
-    """The checked model of ``block`` in ``model_file`` with the block's outputs only (the build's ROMs also
-    output the monitoring-station loads, which the FMUs do not publish); FmuExportError saying why it does not fit."""
+    """The checked model of ``block`` in ``model_file`` with the block's outputs, its monitoring-station loads
+    included, in the FMU's order; FmuExportError saying why it does not fit."""
     try:
         model = LinearModel.load(model_file)
         if "station_x" not in model.extras or "direction" not in model.info:
             raise ModelFileError(f"{Path(model_file).name}: the model has no gust stations (extra 'station_x', "
                                  "info 'direction')")
         ns, extra = model.extras["station_x"].size, BLOCKS[block].extra
-        inputs, rates, outputs = block_signals(block, model.info["direction"], ns)
+        inputs, rates, outputs = block_signals(block, model.info["direction"], ns, model_stations(model))
         model = model.select_outputs([s.name for _, s in outputs])
         model.require([s.name for s in inputs], [s.name for s in rates], [s.name for _, s in outputs],
                       extras={"station_x": (ns,), extra: (model.order, 6) if block == "coupled" else (6, 6)})
@@ -186,22 +211,25 @@ def resource_bytes(block: str, model: LinearModel) -> bytes:
     ns = model.extras["station_x"].size
     mf = modal_form(model)
     nb = len(mf.block_sizes)
+    stations = model_stations(model)
     head = struct.pack("<8I", model.order, len(model.inputs), len(model.outputs), ns,
-                       _DIRECTIONS[model.info["direction"]], nb, mf.rank, 0)
+                       _DIRECTIONS[model.info["direction"]], nb, mf.rank, len(stations))
     sizes = struct.pack(f"<{nb + nb % 2}I", *mf.block_sizes, *([0] * (nb % 2)))
     extra = model.extras[BLOCKS[block].extra]
     arrays = (*mf.blocks(), mf.q, mf.r, mf.c, mf.d_xi, mf.d_rate, mf.b_rate, model.extras["station_x"],
               mf.t_inv @ extra if block == "coupled" else extra)
     payload = head + sizes + b"".join(np.ascontiguousarray(a, dtype="<f8").tobytes() for a in arrays)
-    return _container(block, payload)
+    return _container(block, payload + station_table(stations))
 
 
-def values_resource_bytes(block: str, variables: Sequence[Variable], n_stations: int) -> bytes:
+def values_resource_bytes(block: str, variables: Sequence[Variable], n_stations: int,
+                          stations: Sequence[tuple[str, str]] = ()) -> bytes:
     """The container with the payload of ``fmus/native/gustrom_values.h``: the start values of the parameters
-    and inputs of a GustGenerator (``n_stations``) or FlightDynamics6DOF (0 stations)."""
+    and inputs of a GustGenerator (``n_stations``) or FlightDynamics6DOF (0 gust stations, the monitoring
+    ``stations``)."""
     starts = [float(v.start) for v in variables if v.causality in ("parameter", "input")]
-    payload = struct.pack(f"<4I{len(starts)}d", n_stations, len(variables), len(starts), 0, *starts)
-    return _container(block, payload)
+    payload = struct.pack(f"<4I{len(starts)}d", n_stations, len(variables), len(starts), len(stations), *starts)
+    return _container(block, payload + station_table(stations))
 
 
 def instantiation_token(resource: bytes, fmi_version: int) -> str:
@@ -213,7 +241,7 @@ def instantiation_token(resource: bytes, fmi_version: int) -> str:
 def block_variables(block: str, model: LinearModel) -> list[Variable]:
     """The FMU variables of ROM ``block`` for ``model`` in value-reference order (gustrom_linear_rom.c)."""
     station_x = model.extras["station_x"]
-    inputs, rates, outputs = block_signals(block, model.info["direction"], station_x.size)
+    inputs, rates, outputs = block_signals(block, model.info["direction"], station_x.size, model_stations(model))
     rows: list[tuple[Signal, str, str, Optional[float]]] = [
         (station_parameter(i, float(x)), "calculatedParameter", "fixed", None) for i, x in enumerate(station_x)]
     if block == "coupled":
@@ -450,7 +478,7 @@ def build_native_gust_rom(out_dir: Path, model_file: Path, fmi_version: int = 2)
 
 
 def _build_value_block(block: str, out_dir: Path, rows: Sequence[BlockVariable], start_values: Optional[Mapping],
-                       n_stations: int, fmi_version: int) -> Path:
+                       n_stations: int, fmi_version: int, stations: Sequence[tuple[str, str]] = ()) -> Path:
     """A GustGenerator / FlightDynamics6DOF FMU of the variable table ``rows`` with the build's start values."""
     _check_version(fmi_version)
     try:
@@ -458,8 +486,8 @@ def _build_value_block(block: str, out_dir: Path, rows: Sequence[BlockVariable],
     except ValueError as exc:
         raise FmuExportError(f"{BLOCKS[block].model_identifier}: {exc}") from None
     variables, deps = value_block_variables(rows)
-    return _write_fmu(block, out_dir, fmi_version, values_resource_bytes(block, variables, n_stations), variables,
-                      deps)
+    return _write_fmu(block, out_dir, fmi_version, values_resource_bytes(block, variables, n_stations, stations),
+                      variables, deps)
 
 
 def build_native_gust_generator(out_dir: Path, n_stations: int = GUST_GENERATOR_STATIONS,
@@ -473,10 +501,13 @@ def build_native_gust_generator(out_dir: Path, n_stations: int = GUST_GENERATOR_
 
 
 def build_native_flight_dynamics(out_dir: Path, start_values: Optional[Mapping[str, Any]] = None,
-                                 fmi_version: int = 2) -> Path:
+                                 fmi_version: int = 2, stations: Sequence[tuple[str, str]] = ()) -> Path:
     """Native ``FlightDynamics6DOF.fmu``: the variables and start values of the pythonfmu FMU of
-    :func:`.fmu_export.build_flight_dynamics` with the same start values (e.g. the aircraft's mass and trim)."""
-    return _build_value_block("flight_dynamics", out_dir, flight_dynamics_variables(), start_values, 0, fmi_version)
+    :func:`.fmu_export.build_flight_dynamics` with the same start values (e.g. the aircraft's mass and trim) and
+    monitoring ``stations`` (name, axes kind)."""
+    stations = tuple((str(n), str(a)) for n, a in stations)
+    return _build_value_block("flight_dynamics", out_dir, flight_dynamics_variables(stations), start_values, 0,
+                              fmi_version, stations)
 
 
 __all__ = ["BLOCKS", "CROSS_TARGETS", "NativeBuildError", "NoCompilerError", "build_native_coupled_rom",

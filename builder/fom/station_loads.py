@@ -28,12 +28,13 @@ import numpy as np
 from gustrom.builder.aircraft.stations import Station
 from gustrom.core.atmosphere import G0
 from gustrom.core.signals import STATION_LOAD_NAMES as LOAD_NAMES
+from gustrom.core.station_inertia import StationInertia, inertial_loads as core_inertial_loads
 
 from .loads import load_transfer
 from .rigid_body import skew
 
 __all__ = [
-    "LOAD_NAMES", "force_transfer", "external_loads", "inertial_operator", "inertial_loads",
+    "LOAD_NAMES", "force_transfer", "external_loads", "inertial_operator", "inertial_loads", "station_inertia",
     "gravity_body",
 ]
 
@@ -71,17 +72,17 @@ def inertial_operator(station: Station) -> np.ndarray:
     return rot @ np.vstack([force, moment])
 
 
+def station_inertia(station: Station) -> StationInertia:
+    """The outboard masses and cut of ``station`` (:class:`gustrom.core.station_inertia.StationInertia`)."""
+    mm = station.mass
+    return StationInertia(mm.mass, mm.first, mm.inertia(), station.point, station.rotation)
+
+
 def inertial_loads(station: Station, a_cg: np.ndarray, omega_dot: np.ndarray, gravity: np.ndarray,
                    omega: np.ndarray | None = None) -> np.ndarray:
-    """Inertial station loads (6,) including the centripetal ω × (ω × r) and gyroscopic ω × J ω terms."""
-    mm = station.mass
-    h, j = mm.first, mm.inertia()
-    w = np.zeros(3) if omega is None else np.asarray(omega, float)
-    net = np.asarray(gravity, float) - np.asarray(a_cg, float)
-    wd = np.asarray(omega_dot, float)
-    f = mm.mass * net - np.cross(wd, h) - np.cross(w, np.cross(w, h))
-    m_cg = np.cross(h, net) - j @ wd - np.cross(w, j @ w)
-    return _to_station(station, f, m_cg - np.cross(station.point, f))
+    """Inertial station loads (6,) including the centripetal ω × (ω × r) and gyroscopic ω × J ω terms
+    (:func:`gustrom.core.station_inertia.inertial_loads`)."""
+    return core_inertial_loads(station_inertia(station), a_cg, omega_dot, gravity, omega)
 
 
 def gravity_body(theta: float, phi: float = 0.0, g: float = G0) -> np.ndarray:

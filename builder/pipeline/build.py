@@ -138,7 +138,30 @@ def flight_dynamics_start_values(fom: FullOrderModel) -> dict[str, float]:
     for i in range(6):
         for j in range(6):
             values[f"added_mass[{i + 1},{j + 1}]"] = m_add[i, j]
+    values.update(station_start_values(fom))
     return {k: float(v) for k, v in values.items()}
+
+
+def station_start_values(fom: FullOrderModel) -> dict[str, float]:
+    """FlightDynamics6DOF's parameters of the monitoring stations (:data:`gustrom.core.block_variables.STATION_PARAMETERS`):
+    the outboard masses and the cut (:func:`~gustrom.builder.fom.station_loads.station_inertia`) and the
+    apparent mass M_s = −D_ȧ,s S of the station's aerodynamic rows (as M_add of the whole aircraft)."""
+    from gustrom.builder.fom.aerodynamics import STATION_ROWS
+    from gustrom.builder.fom.station_loads import station_inertia
+    from gustrom.core.frames import added_mass
+    m_s = added_mass(fom.aero.load_rows.D_adot[STATION_ROWS]).reshape(-1, 6, 6)
+    values: dict[str, float] = {}
+    for st, m in zip(fom.stations, m_s):
+        si = station_inertia(st)
+        arrays = {"first_moment": si.first, "inertia": si.inertia, "point": si.point, "axes": si.rotation,
+                  "added_mass": m}
+        values[f"{st.name}.mass"] = float(si.mass)
+        for suffix, a in arrays.items():
+            n = a.shape[0]
+            for k, x in enumerate(np.asarray(a, float).ravel()):
+                index = f"{k + 1}" if a.ndim == 1 else f"{k // n + 1},{k % n + 1}"
+                values[f"{st.name}.{suffix}[{index}]"] = float(x)
+    return values
 
 
 class Builder:
@@ -239,7 +262,7 @@ class Builder:
                          gust_front_s=station_front_time(fom, rom.station_x))
         res.roms["combined"] = rom_trace(rom, nl.time, g, gd)
         res.extra["linear"] = lin
-        quantities = COMPARED + station_quantities(fom, nl)
+        quantities = COMPARED + station_quantities(fom.station_signals, nl)
         res.rows = [dict(r, gated=False) for r in compare(res.name, nl, res.roms["combined"], "combined", quantities)]
         res.rows += [dict(r, rom="linear FOM", gated=False)
                      for r in compare(res.name, nl, lin, "linear FOM", quantities)]
@@ -292,7 +315,8 @@ class Builder:
         gust_values.update({f"station.x[{i + 1}]": float(x) for i, x in enumerate(st)})
         data = BlockData(coupled_model=roms["combined"].model.save(self.tmp / "rom" / "rom_combined.npz"),
                          aero_model=self.tmp / "rom" / "rom_aero.npz", n_stations=len(st),
-                         gust_generator=gust_values, flight_dynamics=flight_dynamics_start_values(fom))
+                         gust_generator=gust_values, flight_dynamics=flight_dynamics_start_values(fom),
+                         stations=tuple((st.name, st.axes) for st in fom.stations))
         sets = write_fmu_sets(self.tmp, data, lambda name: self.describe(f"fmus ({name})"))
         if sets.native_skipped:
             self.say(f"native FMUs skipped: {sets.native_skipped}; only the pythonfmu set was written (fmus-python/)")

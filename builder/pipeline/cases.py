@@ -18,6 +18,7 @@ initial fluid state from 12 modes).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,7 @@ from gustrom.builder.fom.gust_field import TravellingGust, one_minus_cosine
 from gustrom.builder.reduction.rom import ReducedModel
 from gustrom.builder.fom.time_domain import simulate_aero, simulate_fom, trace_of
 from gustrom.core.atmosphere import G0
+from gustrom.core.signals import Signal
 from gustrom.core.trace import Trace
 
 GUST_H = (9.0, 30.0, 58.0, 80.0, 107.0)
@@ -92,13 +94,13 @@ def compare(case: str, fom_trace: Trace, rom_trace: Trace, rom: str, quantities=
     return rows
 
 
-def station_quantities(fom: FullOrderModel, reference: Trace, t_from: float = 0.0) -> tuple[str, ...]:
-    """The station-load columns a case compares: those whose FOM peak (from ``t_from``) exceeds
-    :data:`STATION_ROUND_OFF` of the largest station peak of the same unit (N or N.m)."""
+def station_quantities(signals: Sequence[Signal], reference: Trace, t_from: float = 0.0) -> tuple[str, ...]:
+    """The station-load columns (of ``signals``) a case compares: those whose FOM peak (from ``t_from``)
+    exceeds :data:`STATION_ROUND_OFF` of the largest station peak of the same unit (N or N.m)."""
     mask = reference.time >= t_from - 1e-12
-    peaks = {s.name: float(np.max(np.abs(reference.columns[s.name][mask]))) for s in fom.station_signals}
-    largest = {u: max((peaks[s.name] for s in fom.station_signals if s.unit == u), default=0.0) for u in ("N", "N.m")}
-    return tuple(s.name for s in fom.station_signals if peaks[s.name] > STATION_ROUND_OFF * largest[s.unit])
+    peaks = {s.name: float(np.max(np.abs(reference.columns[s.name][mask]))) for s in signals}
+    largest = {u: max((peaks[s.name] for s in signals if s.unit == u), default=0.0) for u in ("N", "N.m")}
+    return tuple(s.name for s in signals if peaks[s.name] > STATION_ROUND_OFF * largest[s.unit])
 
 
 def rom_trace(rom: ReducedModel, time: np.ndarray, g: np.ndarray, g_dot: np.ndarray,
@@ -137,7 +139,7 @@ def gust_case(fom: FullOrderModel, roms: dict[str, ReducedModel], H: float, t_en
     res = CaseResult(name, f"'1-cos' gust, H = {H:g} m (L = {2 * H:g} m), {100 * amplitude_fraction:g} % of U", "gust",
                      ref, H=H, amplitude=amp,
                      gust_front_s=station_front_time(fom, next(iter(roms.values())).station_x))
-    quantities = COMPARED + station_quantities(fom, ref)
+    quantities = COMPARED + station_quantities(fom.station_signals, ref)
     for variant, rom in roms.items():
         g, gd = station_gust(fom, rom.station_x, H, amp, ref.time)
         res.roms[variant] = rom_trace(rom, ref.time, g, gd)
@@ -155,7 +157,7 @@ def initial_pitch_case(fom: FullOrderModel, roms: dict[str, ReducedModel], theta
     res = CaseResult("initial_pitch", f"initial pitch disturbance {theta_deg:g} deg", "initial", ref,
                      initial={"theta": float(chi[4])})
     zero = np.zeros((ref.time.size, next(iter(roms.values())).station_x.size))
-    quantities = ("theta", "theta_dot") + COMPARED + station_quantities(fom, ref, t_from)
+    quantities = ("theta", "theta_dot") + COMPARED + station_quantities(fom.station_signals, ref, t_from)
     for variant, rom in roms.items():
         res.roms[variant] = rom_trace(rom, ref.time, zero, zero, rom.initial_state(w0))
         res.rows += compare(res.name, ref, res.roms[variant], variant, quantities, t_from)
@@ -180,5 +182,5 @@ def fixed_aircraft_case(fom: FullOrderModel, rom: ReducedModel, H: float, t_end:
     res = CaseResult(name, f"fixed aircraft, '1-cos' gust H = {H:g} m", "fixed", ref, H=H, amplitude=amp)
     g, gd = station_gust(fom, rom.station_x, H, amp, time)
     res.roms["pod"] = rom_trace(rom, time, g, gd)
-    res.rows += compare(name, ref, res.roms["pod"], "pod", ("Fz", "My", "CL", "Cm") + station_quantities(fom, ref))
+    res.rows += compare(name, ref, res.roms["pod"], "pod", ("Fz", "My", "CL", "Cm") + station_quantities(fom.station_signals, ref))
     return res

@@ -24,8 +24,8 @@ mass-normalised rigid-body modes (without the turning of the trim loads, which d
 attitude and belongs to the 6-DOF block), then the aerodynamic part of the monitoring-station
 loads (the stations' rows of f, :data:`~gustrom.builder.fom.aerodynamics.STATION_ROWS`). Those
 lack the stations' apparent-mass term and the inertial loads of the outboard masses, which
-depend on the 6-DOF block's accelerations and attitude; no FMU publishes them yet (the FMU
-export keeps the outputs :data:`gustrom.core.signals.AERO_ROM_VARIABLES`).
+depend on the 6-DOF block's accelerations and attitude: GustROM publishes them as
+``aero.<station>.<component>`` and FlightDynamics6DOF adds those parts (docs/design.md §7.2).
 
 Split convention (docs/design.md §7): this ROM carries every aerodynamic load perturbation
 *except* the apparent-mass term D_ȧ ȧ; the 6-DOF block carries that term as its added mass

@@ -29,7 +29,13 @@
  *   cond_1(D^-1/2 (M_rb + M_add) D^-1/2) <= CONDITION_MAX (unit-free);
  *   max_step >= MAX_STEP_MIN and at most MAX_SUBSTEPS internal steps per communication step.
  *
- * Payload: gustrom_values.h (no stations, the start values of the 56 parameters and 6 inputs).
+ * Monitoring stations (gustrom_stations.h, the payload's station table): each station's parameters and
+ * inputs follow aero.M, its outputs <station>.<component> follow loads.M; each output is
+ * aero.<station> - M_s nu_dot + the inertial loads of its outboard masses (gr_station_loads), the
+ * increment from the 1 g trim (direct feedthrough like loads.F).
+ *
+ * Payload: gustrom_values.h (no gust stations; the start values of the 56 parameters and 6 inputs and of
+ * the stations' parameters and inputs; the station table).
  */
 #include <math.h>
 #include <string.h>
@@ -50,10 +56,10 @@
 
 /* Parameters and inputs (value reference - 1). */
 enum { MASS, IXX, IYY, IZZ, IXZ, G, U0, ALPHA0, ALTITUDE0, THRUST, TRIM_F, TRIM_M = TRIM_F + 3, ADDED = TRIM_M + 3,
-       DELTA_EULER0 = ADDED + 36, MAX_STEP = DELTA_EULER0 + 3, AERO_F, AERO_M = AERO_F + 3, N_STARTS = AERO_M + 3 };
-/* Outputs (index from the first output). */
+       DELTA_EULER0 = ADDED + 36, MAX_STEP = DELTA_EULER0 + 3, AERO_F, AERO_M = AERO_F + 3, STATIONS = AERO_M + 3 };
+/* Outputs (index from the first output); the stations' GR_STATION_LOADS each from STATION_LOADS on. */
 enum { POSITION, QUATERNION = 3, EULER = 7, VELOCITY = 10, RATES = 13, LOAD_FACTOR = 16, DV = 17, OMEGA = 20,
-       DV_DOT = 23, OMEGA_DOT = 26, LOADS_F = 29, LOADS_M = 32 };
+       DV_DOT = 23, OMEGA_DOT = 26, LOADS_F = 29, LOADS_M = 32, STATION_LOADS = 35 };
 
 static const GrGroup GROUPS[] = {
     {"mass", 1, GR_REAL, GR_PARAMETER}, {"Ixx", 1, GR_REAL, GR_PARAMETER}, {"Iyy", 1, GR_REAL, GR_PARAMETER},
@@ -63,19 +69,22 @@ static const GrGroup GROUPS[] = {
     {"trim.F", 3, GR_REAL, GR_PARAMETER}, {"trim.M", 3, GR_REAL, GR_PARAMETER},
     {"added_mass", GR_MATRIX6, GR_REAL, GR_PARAMETER}, {"delta_euler0", 3, GR_REAL, GR_PARAMETER},
     {"max_step", 1, GR_REAL, GR_PARAMETER}, {"aero.F", 3, GR_REAL, GR_INPUT}, {"aero.M", 3, GR_REAL, GR_INPUT},
+    {"", GR_LOAD_STATION_STARTS, GR_REAL, GR_PARAMETER},
     {"position", 3, GR_REAL, GR_OUTPUT}, {"quaternion", 4, GR_REAL, GR_OUTPUT}, {"euler", 3, GR_REAL, GR_OUTPUT},
     {"velocity", 3, GR_REAL, GR_OUTPUT}, {"rates", 3, GR_REAL, GR_OUTPUT}, {"load_factor", 1, GR_REAL, GR_OUTPUT},
     {"motion.dV", 3, GR_REAL, GR_OUTPUT}, {"motion.omega", 3, GR_REAL, GR_OUTPUT},
     {"motion.dV_dot", 3, GR_REAL, GR_OUTPUT}, {"motion.omega_dot", 3, GR_REAL, GR_OUTPUT},
-    {"loads.F", 3, GR_REAL, GR_OUTPUT}, {"loads.M", 3, GR_REAL, GR_OUTPUT}};
+    {"loads.F", 3, GR_REAL, GR_OUTPUT}, {"loads.M", 3, GR_REAL, GR_OUTPUT},
+    {"", GR_LOAD_STATION_OUTPUTS, GR_REAL, GR_OUTPUT}};
 /* own state: the started flag, then x */
-static const GrLayout LAYOUT = {GROUPS, sizeof GROUPS / sizeof GROUPS[0], 1 + N_X, 0};
+static const GrLayout LAYOUT = {GROUPS, sizeof GROUPS / sizeof GROUPS[0], 1 + N_X, 0, GR_MAX_LOAD_STATIONS};
 
 typedef struct {
     GrValues v;                  /* first: the GrBlock value functions take the model as its GrValues */
     /* derived from the parameters (prepare) */
     double m_inv[36];            /* (M_rb + M_add)^-1, row-major */
     double nu0[3];               /* trimmed body velocity nu_t0 */
+    double gravity0[3];          /* gravity (acceleration) in body axes at the trimmed attitude */
     double x0[N_X];              /* initial state */
 } Flight;
 
@@ -241,6 +250,7 @@ static int prepare(Flight *f, GrMsg *msg)
     static const char inertia[3][4] = {"Ixx", "Iyy", "Izz"};
     const double *p = f->v.value;
     const double m = p[MASS], alpha0 = p[ALPHA0], theta0 = p[ALPHA0] + p[DELTA_EULER0 + 1];
+    const double g_earth[3] = {0.0, 0.0, p[G]};
     double q_trim[4], v_earth[3];
     int k;
     if (f->v.prepared)
@@ -281,11 +291,15 @@ static int prepare(Flight *f, GrMsg *msg)
     }
     if (!mass_matrix(f, msg))
         return 0;
+    for (k = 0; k < (int)f->v.n_load_stations; k++)
+        if (!gr_station_check(&f->v.load_stations[k], p + STATIONS + GR_STATION_STARTS * k, msg))
+            return 0;
     f->nu0[0] = p[U0] * cos(alpha0);   /* nu_t0 = U0 (cos alpha0, 0, sin alpha0) */
     f->nu0[1] = 0.0;
     f->nu0[2] = p[U0] * sin(alpha0);
     quaternion_from_euler(0.0, alpha0, 0.0, q_trim);
     rotate(q_trim, f->nu0, 0, v_earth);    /* v_E0 = R_eb(trim) nu_t0, kept */
+    rotate(q_trim, g_earth, 1, f->gravity0);
     memset(f->x0, 0, sizeof f->x0);
     f->x0[2] = -p[ALTITUDE0];
     quaternion_from_euler(p[DELTA_EULER0], theta0, p[DELTA_EULER0 + 2], f->x0 + 3);
@@ -339,6 +353,28 @@ static void input_loads(const Flight *f, double *fa, double *ma)
     }
 }
 
+/* The monitoring stations' load increments into out (GR_STATION_LOADS each) at state x with the accelerations
+ * acc = d/dt(nu_t, omega): gr_station_loads at a_cg = nu_dot + omega x nu_t and the gravity perturbation
+ * R_be(q) (0, 0, g) - gravity0. */
+static void station_loads(const Flight *f, const double *x, const double *acc, double *out)
+{
+    const double *p = f->v.value, *nu = x + 7, *w = x + 10;
+    const double g_earth[3] = {0.0, 0.0, p[G]};
+    double a_cg[3], d_gravity[3];
+    uint32_t k;
+    int i;
+    a_cg[0] = acc[0] + (w[1] * nu[2] - w[2] * nu[1]);
+    a_cg[1] = acc[1] + (w[2] * nu[0] - w[0] * nu[2]);
+    a_cg[2] = acc[2] + (w[0] * nu[1] - w[1] * nu[0]);
+    rotate(x + 3, g_earth, 1, d_gravity);
+    for (i = 0; i < 3; i++)
+        d_gravity[i] -= f->gravity0[i];
+    for (k = 0; k < f->v.n_load_stations; k++) {
+        const double *par = p + STATIONS + GR_STATION_STARTS * k;
+        gr_station_loads(par, par + GR_STATION_PARAMETERS, acc, a_cg, w, d_gravity, out + GR_STATION_LOADS * k);
+    }
+}
+
 /* Every output at state x with the current inputs into out. */
 static void outputs(const Flight *f, const double *x, double *out)
 {
@@ -370,6 +406,8 @@ static void outputs(const Flight *f, const double *x, double *out)
     }
     gravity_and_thrust_body(q, 0.0, 0.0, p[THRUST], tb);
     out[LOAD_FACTOR] = -(p[TRIM_F + 2] + out[LOADS_F + 2] + tb[2]) / (p[MASS] * p[G]);
+    if (f->v.n_load_stations > 0)
+        station_loads(f, x, acc, out + STATION_LOADS);
 }
 
 /* x advanced by n RK4 steps of h with the loads fa, ma, q normalised after each; 0 if it leaves the
@@ -416,12 +454,12 @@ static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *ms
 {
     Flight *f = (Flight *)model;
     (void)t;                     /* time invariant */
-    if (vr > N_STARTS && f->v.dirty) {
+    if (vr > f->v.n_starts && f->v.dirty) {
         if (!prepare(f, msg)) {
             *value = NAN;
             return GR_ERROR;
         }
-        outputs(f, state(f), f->v.value + N_STARTS);
+        outputs(f, state(f), f->v.value + f->v.n_starts);
         f->v.dirty = 0;
     }
     *value = f->v.value[vr - 1];
@@ -438,7 +476,7 @@ static void commit(Flight *f, const double *x)
 {
     f->v.own[0] = 1.0;
     memcpy(f->v.own + 1, x, N_X * sizeof(double));
-    memcpy(f->v.value + N_STARTS, f->v.next, (f->v.n_vars - N_STARTS) * sizeof(double));
+    memcpy(f->v.value + f->v.n_starts, f->v.next, (f->v.n_vars - f->v.n_starts) * sizeof(double));
     f->v.dirty = 0;
 }
 

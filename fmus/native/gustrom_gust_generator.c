@@ -57,7 +57,7 @@ static const GrGroup GROUPS[] = {
     {"gust.U_ds", 1, GR_REAL, GR_OUTPUT}, {"gust.H", 1, GR_REAL, GR_OUTPUT},
     {"gust.w", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.w_dot", GR_STATIONS, GR_REAL, GR_OUTPUT},
     {"gust.v", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.v_dot", GR_STATIONS, GR_REAL, GR_OUTPUT}};
-static const GrLayout LAYOUT = {GROUPS, sizeof GROUPS / sizeof GROUPS[0], 0, MAX_STATIONS};
+static const GrLayout LAYOUT = {GROUPS, sizeof GROUPS / sizeof GROUPS[0], 0, MAX_STATIONS, 0};
 
 typedef struct {
     GrValues v;                  /* first: the GrBlock value functions take the model as its GrValues */

@@ -22,12 +22,14 @@
  * S = T^-1 B'.
  *
  * Payload of the resource container (little-endian):
- *   uint32 r, m, p, n_stations, direction (1 vertical: gust.w, 2 lateral: gust.v), nb, q, 0,
+ *   uint32 r, m, p, n_stations, direction (1 vertical: gust.w, 2 lateral: gust.v), nb, q, n_load_stations,
  *   uint32 k_1 ... k_nb (and a 0 if nb is odd),
  *   float64 the blocks of Lambda (k_b x k_b each), Q (r x q), R (q x m), C_z (p x r), D_xi (p x m),
  *   D' (p x m), S (r x m), row-major, station_x (n_stations), then initial_map_z (r x 6,
- *   CoupledGustROM) or added_mass (6 x 6, GustROM)
- * with m = n_stations (CoupledGustROM) or 6 + n_stations (GustROM), p = 27 or 14.
+ *   CoupledGustROM) or added_mass (6 x 6, GustROM), then the station table of the n_load_stations
+ *   monitoring stations (gustrom_stations.h)
+ * with m = n_stations (CoupledGustROM) or 6 + n_stations (GustROM), p = 27 or 14 plus six per monitoring
+ * station: the station loads <station>.<component> (CoupledGustROM) or aero.<station>.<component> (GustROM).
  *
  * Value references: station.x[1..n] from 1, then initial.x ... initial.psi (parameters) or
  * added_mass[i,j] (calculated parameters, row by row), then the inputs u and their rates u',
@@ -41,6 +43,7 @@
 
 #include "gustrom_block.h"
 #include "gustrom_linalg.h"
+#include "gustrom_stations.h"
 
 #define GR_HOLDS 16
 #define MAX_ORDER 1000u
@@ -73,10 +76,11 @@ typedef struct {
     const char (*outputs)[GR_NAME_MAX];
     size_t n_extra;                      /* parameters after station.x */
     GrCausality extra_causality;         /* initial.* parameters / added_mass calculated */
+    const char *station_prefix;          /* of the monitoring-station outputs <prefix><station>.<component> */
 } Variant;
 
-static const Variant COUPLED = {"CoupledGustROM", 0, 27, COUPLED_OUTPUTS, 6, GR_PARAMETER};
-static const Variant AERO = {"GustROM", 6, 14, AERO_OUTPUTS, 36, GR_CALCULATED_PARAMETER};
+static const Variant COUPLED = {"CoupledGustROM", 0, 27, COUPLED_OUTPUTS, 6, GR_PARAMETER, ""};
+static const Variant AERO = {"GustROM", 6, 14, AERO_OUTPUTS, 36, GR_CALCULATED_PARAMETER, "aero."};
 
 #define STALE_Z 1u                       /* y_z = C_z z is out of date */
 #define STALE_U 2u                       /* y_u = D_xi u + D' u' is out of date */
@@ -103,6 +107,8 @@ typedef struct {
     size_t n_sp, hold_size;              /* step panels, doubles per hold */
     GrPanelAdd *add;                     /* gr_panel_kernel() */
     GrVariable *vars;
+    GrStation *load_stations;            /* the monitoring stations whose loads follow the variant's outputs */
+    size_t nl;
     Hold holds[GR_HOLDS];
     size_t next_hold;                    /* replaced next when all are used */
     /* the FMU state: started flag, inputs u and rates u', chi0 (CoupledGustROM), z */
@@ -128,6 +134,7 @@ static void destroy(void *model)
     free(rom->R_p);
     free(rom->sp);
     free(rom->vars);
+    free(rom->load_stations);
     free(rom->state);
     free(rom->y);
     free(rom);
@@ -154,8 +161,10 @@ static void name_variables(Rom *rom, unsigned direction)
         for (i = 0; i < rom->ns; i++)
             var = gr_define(var, GR_REAL, GR_INPUT, GR_CONTINUOUS, j ? "%s_dot[%d]" : "%s[%d]", gust, (int)i + 1);
     }
-    for (i = 0; i < rom->p; i++)
+    for (i = 0; i < w->p; i++)
         var = gr_define(var, GR_REAL, GR_OUTPUT, GR_CONTINUOUS, "%s", w->outputs[i]);
+    for (i = 0; i < rom->nl; i++)
+        var = gr_station_define_outputs(var, &rom->load_stations[i], w->station_prefix);
 }
 
 static size_t header_bytes(size_t nb) { return PAYLOAD_HEADER + 4 * (nb + nb % 2); }
@@ -169,20 +178,21 @@ static int check_header(const Variant *w, const unsigned char *payload, size_t s
 {
     const size_t r = gr_le_u32(payload), m = gr_le_u32(payload + 4), p = gr_le_u32(payload + 8);
     const size_t ns = gr_le_u32(payload + 12), direction = gr_le_u32(payload + 16);
-    const size_t nb = gr_le_u32(payload + 20), q = gr_le_u32(payload + 24);
+    const size_t nb = gr_le_u32(payload + 20), q = gr_le_u32(payload + 24), nl = gr_le_u32(payload + 28);
     if (r < 1 || r > MAX_ORDER || ns < 1 || ns > MAX_STATIONS) {
         gr_msg(msg, "order %lu and %lu gust stations: expected 1..%u states and 1..%u stations", (unsigned long)r,
                (unsigned long)ns, MAX_ORDER, MAX_STATIONS);
         return 0;
     }
-    if (gr_le_u32(payload + 28) != 0) {
-        gr_msg(msg, "the reserved header field is %lu, not 0", (unsigned long)gr_le_u32(payload + 28));
+    if (nl > GR_MAX_LOAD_STATIONS) {
+        gr_msg(msg, "%lu monitoring stations: at most %u", (unsigned long)nl, GR_MAX_LOAD_STATIONS);
         return 0;
     }
-    if (m != w->n_motion + ns || p != w->p || (direction != 1 && direction != 2)) {
-        gr_msg(msg, "%lu inputs, %lu outputs, direction %lu: a %s with %lu stations has %lu inputs, %lu outputs, "
-               "direction 1 or 2", (unsigned long)m, (unsigned long)p, (unsigned long)direction, w->name,
-               (unsigned long)ns, (unsigned long)(w->n_motion + ns), (unsigned long)w->p);
+    if (m != w->n_motion + ns || p != w->p + GR_STATION_LOADS * nl || (direction != 1 && direction != 2)) {
+        gr_msg(msg, "%lu inputs, %lu outputs, direction %lu: a %s with %lu gust stations and %lu monitoring stations "
+               "has %lu inputs, %lu outputs, direction 1 or 2", (unsigned long)m, (unsigned long)p,
+               (unsigned long)direction, w->name, (unsigned long)ns, (unsigned long)nl,
+               (unsigned long)(w->n_motion + ns), (unsigned long)(w->p + GR_STATION_LOADS * nl));
         return 0;
     }
     if (nb < 1 || nb > r || q < 1 || q > m) {
@@ -284,14 +294,14 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
         return NULL;
     r = gr_le_u32(payload);
     m = gr_le_u32(payload + 4);
-    p = w->p;
+    p = gr_le_u32(payload + 8);
     nb = gr_le_u32(payload + 20);
     if (!check_blocks(payload, r, nb, &n_lam, msg))
         return NULL;
     n_mat = float_count(w, r, m, p, gr_le_u32(payload + 12), gr_le_u32(payload + 24), n_lam);
-    if (size != header_bytes(nb) + 8 * n_mat) {
+    if (size != header_bytes(nb) + 8 * n_mat + GR_STATION_ENTRY * (size_t)gr_le_u32(payload + 28)) {
         gr_msg(msg, "payload of %lu bytes, the dimensions need %lu", (unsigned long)size,
-               (unsigned long)(header_bytes(nb) + 8 * n_mat));
+               (unsigned long)(header_bytes(nb) + 8 * n_mat + GR_STATION_ENTRY * (size_t)gr_le_u32(payload + 28)));
         return NULL;
     }
     rom = (Rom *)calloc(1, sizeof *rom);
@@ -307,6 +317,7 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->nb = nb;
     rom->q = gr_le_u32(payload + 24);
     rom->n_lam = n_lam;
+    rom->nl = gr_le_u32(payload + 28);
     n_vars = rom->ns + w->n_extra + 2 * m + p;
     rom->vr_extra = (uint32_t)rom->ns + 1;
     rom->vr_input = rom->vr_extra + (uint32_t)w->n_extra;
@@ -318,7 +329,9 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->vars = (GrVariable *)calloc(n_vars, sizeof(GrVariable));
     rom->state = (double *)calloc(rom->n_state, sizeof(double));
     rom->y = (double *)calloc(3 * p + r + 2 * p + 2 * rom->q, sizeof(double));
-    if (rom->block == NULL || rom->lam == NULL || rom->vars == NULL || rom->state == NULL || rom->y == NULL) {
+    rom->load_stations = (GrStation *)calloc(rom->nl + 1, sizeof(GrStation));
+    if (rom->block == NULL || rom->lam == NULL || rom->vars == NULL || rom->state == NULL || rom->y == NULL ||
+        rom->load_stations == NULL) {
         destroy(rom);
         gr_msg(msg, "out of memory");
         return NULL;
@@ -333,7 +346,8 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->S = rom->D_rate + p * m;
     rom->station = rom->S + r * m;
     rom->extra = rom->station + rom->ns;
-    if (!read_matrices(rom, payload + header_bytes(nb), msg)) {
+    if (!read_matrices(rom, payload + header_bytes(nb), msg) ||
+        !gr_stations_read(payload + header_bytes(nb) + 8 * n_mat, (uint32_t)rom->nl, rom->load_stations, msg)) {
         destroy(rom);
         return NULL;
     }

@@ -9,19 +9,25 @@
 #define INT32_MIN_VALUE (-2147483648.0)
 #define INT32_MAX_VALUE 2147483647.0
 
-/* Variables of group g for n stations. */
-static uint32_t group_size(const GrGroup *g, uint32_t n_stations)
+/* Variables of group g for n gust stations and n_load monitoring stations. */
+static uint32_t group_size(const GrGroup *g, uint32_t n_stations, uint32_t n_load)
 {
-    return g->count == GR_STATIONS ? n_stations : g->count == GR_MATRIX6 ? 36 : g->count;
+    switch (g->count) {
+    case GR_STATIONS: return n_stations;
+    case GR_MATRIX6: return 36;
+    case GR_LOAD_STATION_STARTS: return GR_STATION_STARTS * n_load;
+    case GR_LOAD_STATION_OUTPUTS: return GR_STATION_LOADS * n_load;
+    default: return g->count;
+    }
 }
 
-/* n_vars and n_starts of a layout for n stations. */
-static void count(const GrLayout *layout, uint32_t n_stations, uint32_t *n_vars, uint32_t *n_starts)
+/* n_vars and n_starts of a layout for n gust stations and n_load monitoring stations. */
+static void count(const GrLayout *layout, uint32_t n_stations, uint32_t n_load, uint32_t *n_vars, uint32_t *n_starts)
 {
     size_t k;
     *n_vars = *n_starts = 0;
     for (k = 0; k < layout->n_groups; k++) {
-        const uint32_t n = group_size(&layout->groups[k], n_stations);
+        const uint32_t n = group_size(&layout->groups[k], n_stations, n_load);
         *n_vars += n;
         if (layout->groups[k].causality != GR_OUTPUT)
             *n_starts += n;
@@ -35,8 +41,14 @@ static void name_variables(GrValues *v, const GrLayout *layout)
     for (k = 0; k < layout->n_groups; k++) {
         const GrGroup *g = &layout->groups[k];
         const GrVariability variability = g->causality == GR_PARAMETER ? GR_FIXED : GR_CONTINUOUS;
-        const uint32_t n = group_size(g, v->n_stations);
+        const uint32_t n = group_size(g, v->n_stations, v->n_load_stations);
         uint32_t i;
+        if (g->count == GR_LOAD_STATION_STARTS || g->count == GR_LOAD_STATION_OUTPUTS) {
+            for (i = 0; i < v->n_load_stations; i++)
+                var = g->count == GR_LOAD_STATION_STARTS ? gr_station_define_starts(var, &v->load_stations[i])
+                                                          : gr_station_define_outputs(var, &v->load_stations[i], g->name);
+            continue;
+        }
         for (i = 0; i < n; i++) {
             if (g->count == 1)
                 var = gr_define(var, g->type, g->causality, variability, "%s", g->name);
@@ -67,11 +79,13 @@ static int check_header(GrValues *v, const GrLayout *layout, const unsigned char
                (unsigned long)layout->max_stations);
         return 0;
     }
-    if (gr_le_u32(payload + 12) != 0) {
-        gr_msg(msg, "the reserved header field is %lu, not 0", (unsigned long)gr_le_u32(payload + 12));
+    v->n_load_stations = gr_le_u32(payload + 12);
+    if (v->n_load_stations > layout->max_load_stations) {
+        gr_msg(msg, "%lu monitoring stations: the block takes at most %lu", (unsigned long)v->n_load_stations,
+               (unsigned long)layout->max_load_stations);
         return 0;
     }
-    count(layout, v->n_stations, &n_vars, &n_starts);
+    count(layout, v->n_stations, v->n_load_stations, &n_vars, &n_starts);
     if (gr_le_u32(payload + 4) != n_vars || gr_le_u32(payload + 8) != n_starts) {
         gr_msg(msg, "%lu variables with %lu start values: with %lu gust stations the block has %lu variables, %lu "
                "of them with start values (a resource of another station count than modelDescription.xml)",
@@ -79,9 +93,10 @@ static int check_header(GrValues *v, const GrLayout *layout, const unsigned char
                (unsigned long)v->n_stations, (unsigned long)n_vars, (unsigned long)n_starts);
         return 0;
     }
-    if (size != PAYLOAD_HEADER + 8 * (size_t)n_starts) {
-        gr_msg(msg, "payload of %lu bytes, %lu start values need %lu", (unsigned long)size, (unsigned long)n_starts,
-               (unsigned long)(PAYLOAD_HEADER + 8 * (size_t)n_starts));
+    if (size != PAYLOAD_HEADER + 8 * (size_t)n_starts + GR_STATION_ENTRY * (size_t)v->n_load_stations) {
+        gr_msg(msg, "payload of %lu bytes, %lu start values and %lu monitoring stations need %lu", (unsigned long)size,
+               (unsigned long)n_starts, (unsigned long)v->n_load_stations,
+               (unsigned long)(PAYLOAD_HEADER + 8 * (size_t)n_starts + GR_STATION_ENTRY * (size_t)v->n_load_stations));
         return 0;
     }
     v->n_vars = n_vars;
@@ -124,9 +139,15 @@ void *gr_values_create(size_t model_size, const GrLayout *layout, const unsigned
     v->n_state = v->n_vars + layout->n_own;
     v->vars = (GrVariable *)calloc(v->n_vars, sizeof(GrVariable));
     v->value = (double *)calloc(2 * v->n_state + (v->n_vars - v->n_starts), sizeof(double));
-    if (v->vars == NULL || v->value == NULL) {
+    v->load_stations = (GrStation *)calloc(v->n_load_stations + 1, sizeof(GrStation));
+    if (v->vars == NULL || v->value == NULL || v->load_stations == NULL) {
         gr_values_destroy(v);
         gr_msg(msg, "out of memory");
+        return NULL;
+    }
+    if (!gr_stations_read(payload + PAYLOAD_HEADER + 8 * (size_t)v->n_starts, v->n_load_stations, v->load_stations,
+                          msg)) {
+        gr_values_destroy(v);
         return NULL;
     }
     v->own = v->value + v->n_vars;
@@ -149,6 +170,7 @@ void gr_values_destroy(void *model)
         return;
     free(v->vars);
     free(v->value);
+    free(v->load_stations);
     free(v);
 }
 

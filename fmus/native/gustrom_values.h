@@ -2,16 +2,19 @@
  * FlightDynamics6DOF): the variable table, the payload of start values and the FMU state.
  *
  * Variables come in groups (GrGroup): a scalar, a vector name[1..k], the 6 x 6 matrix name[i,j]
- * (row by row) or one per gust station name[1..n]. The parameters and inputs come first (value
- * references 1..n_starts), then the outputs; parameters are fixed, inputs and outputs continuous.
+ * (row by row), one per gust station name[1..n], or the variables of the monitoring stations
+ * (gustrom_stations.h: each station's parameters and inputs, GR_LOAD_STATION_STARTS, or its outputs,
+ * GR_LOAD_STATION_OUTPUTS). The parameters and inputs come first (value references 1..n_starts),
+ * then the outputs; parameters are fixed, inputs and outputs continuous.
  *
  * Payload of the resource container (little-endian):
  *
- *   uint32 n_stations (0 for a block without stations), n_variables, n_starts, 0
+ *   uint32 n_stations (0 for a block without stations), n_variables, n_starts, n_load_stations
  *   float64 starts[n_starts]   the start values of value references 1..n_starts (Integer and
  *                              Boolean variables as integral doubles)
+ *   the station table of the n_load_stations monitoring stations (gustrom_stations.h)
  *
- * checked by gr_values_create: the size, the reserved field, n_variables and n_starts against the
+ * checked by gr_values_create: the size, the station table, n_variables and n_starts against the
  * block's layout for n_stations (so a resource whose station count is not the one of its
  * modelDescription.xml is refused instead of shifting value references), every start value finite,
  * an Integer integral within int32, a Boolean 0 or 1.
@@ -23,13 +26,16 @@
 #define GUSTROM_VALUES_H
 
 #include "gustrom_block.h"
+#include "gustrom_stations.h"
 
 #define GR_STATIONS 0u        /* GrGroup.count: one variable per gust station */
 #define GR_MATRIX6 0xffffu    /* GrGroup.count: name[i,j], i, j = 1..6, row by row (36 variables) */
+#define GR_LOAD_STATION_STARTS 0xfffeu   /* GrGroup.count: each station's parameters and inputs (name unused) */
+#define GR_LOAD_STATION_OUTPUTS 0xfffdu  /* GrGroup.count: each station's outputs, named name<station>.<c> */
 
 typedef struct {
     const char *name;
-    unsigned count;        /* 1: the scalar `name`; k: name[1..k]; GR_STATIONS; GR_MATRIX6 */
+    unsigned count;        /* 1: the scalar `name`; k: name[1..k]; GR_STATIONS; GR_MATRIX6; GR_LOAD_STATION_* */
     GrType type;
     GrCausality causality; /* GR_PARAMETER, GR_INPUT or GR_OUTPUT */
 } GrGroup;
@@ -39,10 +45,12 @@ typedef struct {
     size_t n_groups;
     size_t n_own;          /* the block's own doubles at the end of the FMU state */
     uint32_t max_stations; /* 0: a block without stations */
+    uint32_t max_load_stations; /* 0: a block without monitoring stations */
 } GrLayout;
 
 typedef struct {
-    uint32_t n_vars, n_starts, n_stations;
+    uint32_t n_vars, n_starts, n_stations, n_load_stations;
+    GrStation *load_stations;
     GrVariable *vars;
     size_t n_state;
     double *value;         /* the FMU state: value[vr - 1], then the block's own doubles at own */

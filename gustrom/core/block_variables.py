@@ -15,10 +15,11 @@ from typing import Any, Mapping, Optional
 
 from . import kinematics as kin
 from .atmosphere import G0
-from .signals import Signal, added_mass_unit
+from .signals import AERO_STATION_PREFIX, STATION_LOAD_NAMES, Signal, added_mass_unit, station_signals
 
 __all__ = ["BlockVariable", "GUST_GENERATOR_STATIONS", "FLIGHT_DYNAMICS_DEFAULTS", "default_station_positions",
-           "trim_force", "gust_generator_variables", "flight_dynamics_variables", "with_start_values"]
+           "trim_force", "gust_generator_variables", "flight_dynamics_variables", "station_load_variables",
+           "STATION_PARAMETERS", "with_start_values"]
 
 #: The GustGenerator's default number of gust stations.
 GUST_GENERATOR_STATIONS = 8
@@ -113,8 +114,56 @@ def trim_force(mass: float, g: float, alpha0: float, thrust: float) -> list[floa
     return [-f for f in kin.body_from_earth(q, (thrust * math.cos(psi), thrust * math.sin(psi), mass * g))]
 
 
-def flight_dynamics_variables() -> tuple[BlockVariable, ...]:
-    """FlightDynamics6DOF's variables (default start values)."""
+#: FlightDynamics6DOF's parameters of each monitoring station, in value-reference order: (suffix, shape,
+#: unit, description); shape () scalar, (k,) name[1..k], (k, k) name[i,j] row by row.
+STATION_PARAMETERS: tuple[tuple[str, tuple[int, ...], str, str], ...] = (
+    ("mass", (), "kg", "mass outboard of the cut"),
+    ("first_moment", (3,), "kg.m", "first moment h of the outboard masses about the CG (body axes), component"),
+    ("inertia", (3, 3), "kg.m2", "inertia J_O of the outboard masses about the CG (body axes), entry"),
+    ("point", (3,), "m", "station reference point from the CG (body axes), component"),
+    ("axes", (3, 3), "1", "rotation body -> station axes (row i: station axis i in body components), entry"),
+    ("added_mass", (6, 6), "", "apparent-mass entry of the station's aerodynamic loads: they contain "
+                               "-M_s d/dt(u,v,w,p,q,r); entry"),
+)
+
+
+def _station_parameters(name: str) -> list[BlockVariable]:
+    """The parameters ``<station>.<suffix>`` of one station (:data:`STATION_PARAMETERS`), start values 0."""
+    rows = []
+    for suffix, shape, unit, text in STATION_PARAMETERS:
+        base = f"{name}.{suffix}"
+        if not shape:
+            rows.append(_real(base, unit, f"{text} of station {name}", "parameter", 0.0))
+            continue
+        n = shape[0]
+        for k in range(n ** len(shape)):
+            index = f"{k + 1}" if len(shape) == 1 else f"{k // n + 1},{k % n + 1}"
+            u = added_mass_unit(k // n, k % n) if suffix == "added_mass" else unit
+            rows.append(_real(f"{base}[{index}]", u, f"{text} ({index}) of station {name}", "parameter", 0.0))
+    return rows
+
+
+def station_load_variables(stations: tuple[tuple[str, str], ...], feedthrough: tuple[str, ...] = ()
+                           ) -> tuple[list[BlockVariable], list[BlockVariable]]:
+    """FlightDynamics6DOF's variables of monitoring ``stations`` (name, axes kind): per station its
+    parameters and the aerodynamic-load inputs ``aero.<station>.<component>`` (GustROM's outputs),
+    and the outputs ``<station>.<component>``, which depend on the station's inputs and ``feedthrough``."""
+    starts: list[BlockVariable] = []
+    outputs: list[BlockVariable] = []
+    for name, axes in stations:
+        own = station_signals([(name, axes)], aerodynamic_only=True)
+        starts += _station_parameters(name)
+        starts += [BlockVariable(Signal(AERO_STATION_PREFIX + s.name, s.unit, s.description + " (GustROM output)"),
+                                 "Real", "input", 0.0) for s in own]
+        inputs = tuple(AERO_STATION_PREFIX + s.name for s in own)
+        outputs += [BlockVariable(s, "Real", "output", None, (*feedthrough, *inputs))
+                    for s in station_signals([(name, axes)])]
+    return starts, outputs
+
+
+def flight_dynamics_variables(stations: tuple[tuple[str, str], ...] = ()) -> tuple[BlockVariable, ...]:
+    """FlightDynamics6DOF's variables (default start values), with those of monitoring ``stations``
+    (name, axes kind; :func:`station_load_variables`) after the inputs and after the outputs."""
     d, par, inp, out = FLIGHT_DYNAMICS_DEFAULTS, "parameter", "input", "output"
     rows = [_real("mass", "kg", "aircraft mass m", par, d["mass"])]
     rows += [_real(name, "kg.m2", f"{what} moment of inertia about the CG (body axes)", par, d[name])
@@ -163,7 +212,9 @@ def flight_dynamics_variables() -> tuple[BlockVariable, ...]:
                                "mass, aero.M - (M_add nu_dot)[4..6]", True)):
         rows += _vector(base, 3, unit, lambda i, text=text: f"{text}, component {i + 1}", out,
                         depends_on=loads if direct else ())
-    return tuple(rows)
+    starts, outputs = station_load_variables(tuple(stations), loads)
+    first_output = next(k for k, v in enumerate(rows) if v.causality == out)
+    return tuple(rows[:first_output] + starts + rows[first_output:] + outputs)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -10,7 +10,9 @@ frames and signs). Units are spelt as FMI unit names ("N.m", "m/s2").
 * :func:`station_signals` — the aircraft-dependent columns that follow them: the load increments
   ``<station>.<component>`` at each monitoring station (:data:`STATION_LOAD_NAMES`; N, N.m).
 * :data:`COUPLED_ROM_VARIABLES` / :data:`AERO_ROM_VARIABLES` — the FMU output name of each
-  trace signal that CoupledGustROM / GustROM publishes.
+  trace signal that CoupledGustROM / GustROM publishes; :func:`coupled_rom_variables` /
+  :func:`aero_rom_variables` add the station loads of a build (``<station>.<component>``,
+  GustROM ``aero.<station>.<component>``), :func:`stations_of` finds the stations in a model's outputs.
 * :func:`gust_inputs`, :data:`MOTION_INPUTS` — the ROM inputs and the inputs carrying their rates.
 * :data:`INITIAL_PARAMETERS`, :func:`station_parameter`, :func:`added_mass_parameter` — the
   parameters of the ROM FMUs (pythonfmu and native).
@@ -112,6 +114,41 @@ AERO_ROM_SIGNALS: tuple[Signal, ...] = tuple(
     Signal(n, SIGNALS[n].unit, SIGNALS[n].description + "; without the apparent-mass term (FlightDynamics6DOF's "
            "added mass)" + (" and the turning of the trim loads" if n.startswith("gaf") else ""))
     for n in AERO_ROM_VARIABLES)
+
+#: GustROM's prefix of the aerodynamic station loads (FlightDynamics6DOF's inputs of the same names).
+AERO_STATION_PREFIX = "aero."
+
+
+def stations_of(names: Iterable[str]) -> tuple[tuple[str, str], ...]:
+    """The monitoring stations (name, axes kind) whose six loads ``<station>.<component>`` are among
+    ``names``, in order of appearance; ValueError for an incomplete or misordered station."""
+    names = list(names)
+    found: list[tuple[str, str]] = []
+    for k, n in enumerate(names):
+        station, _, comp = n.rpartition(".")
+        axes = next((a for a, comps in STATION_LOAD_NAMES.items() if comp == comps[0]), None)
+        if not station or axes is None:
+            continue
+        want = [f"{station}.{c}" for c in STATION_LOAD_NAMES[axes]]
+        if names[k:k + 6] != want:
+            raise ValueError(f"station {station!r}: outputs {names[k:k + 6]} are not its six loads {want}")
+        found.append((station, axes))
+    return tuple(found)
+
+
+def _station_names(stations: Iterable[tuple[str, str]], prefix: str) -> dict[str, str]:
+    return {s.name: prefix + s.name for s in station_signals(stations)}
+
+
+def coupled_rom_variables(stations: Iterable[tuple[str, str]] = ()) -> dict[str, str]:
+    """CoupledGustROM's trace signal -> FMU output, with the loads of ``stations`` (name, axes kind)."""
+    return {**COUPLED_ROM_VARIABLES, **_station_names(stations, "")}
+
+
+def aero_rom_variables(stations: Iterable[tuple[str, str]] = ()) -> dict[str, str]:
+    """GustROM's model output -> FMU output, with the aerodynamic loads of ``stations`` (``aero.<station>.<c>``)."""
+    return {**AERO_ROM_VARIABLES, **_station_names(stations, AERO_STATION_PREFIX)}
+
 
 #: gust direction -> (velocity base name, rate base name, description of the component)
 GUST_BASES = {"vertical": ("gust.w", "gust.w_dot", "vertical gust velocity (body z, down: an up-gust is negative)"),
