@@ -5,14 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gustrom.core.signals import STATION_LOAD_NAMES
 from gustrom.harness.cosim import Interface
 from gustrom.harness.system import SYSTEMS, GustSystem
 
 pytestmark = pytest.mark.slow
 #: A difference may be RTOL of the output's peak or, for an output whose peak stays below QUIET of the largest
 #: peak of the outputs of its unit (lateral motion and loads in a vertical gust, driven by round-off), of that.
+#: A component of a monitoring station's force or moment is held to RTOL of the largest peak of that vector's
+#: components (the station's force or moment of the same FMU): round-off in a rotated vector scales with the
+#: vector, and a small in-plane component (a root's spanwise force, a few N beside kN of shear) carries it.
 RTOL = 1e-9
 QUIET = 1e-4
+STATION_COMPONENTS = {c for comps in STATION_LOAD_NAMES.values() for c in comps}
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +41,13 @@ def _units(gs: GustSystem, record) -> dict[tuple[str, str], str]:
             for n, o in record}
 
 
+def _vector(key: tuple[str, str], unit: str) -> tuple[str, ...]:
+    """A station output's (FMU, station, unit): the vector whose components share a scale; else the output."""
+    fmu, name = key
+    station, _, comp = name.rpartition(".")
+    return (fmu, station, unit) if comp in STATION_COMPONENTS else key
+
+
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_native_fmus_reproduce_the_pythonfmu_fmus_on_every_case_and_output(sets, system) -> None:
     native, python = sets
@@ -46,11 +58,15 @@ def test_native_fmus_reproduce_the_pythonfmu_fmus_on_every_case_and_output(sets,
         units = _units(native, record)
         peak = {k: float(np.max(np.abs(b[k]))) for k in record}
         unit_peak = {u: max(peak[k] for k in record if units[k] == u) for u in set(units.values())}
+        vector_peak = {_vector(k, units[k]): 0.0 for k in record}
+        for k in record:
+            vector_peak[_vector(k, units[k])] = max(vector_peak[_vector(k, units[k])], peak[k])
         moved = 0
         for k in record:
             err = float(np.max(np.abs(a[k] - b[k])))
             quiet = peak[k] < QUIET * unit_peak[units[k]]
-            assert err <= RTOL * (unit_peak[units[k]] if quiet else peak[k]), (case.name, k, err, peak[k])
+            scale = unit_peak[units[k]] if quiet else max(peak[k], vector_peak[_vector(k, units[k])])
+            assert err <= RTOL * scale, (case.name, k, err, peak[k], scale)
             if not quiet and peak[k] > 0:
                 moved += 1
                 worst = max(worst, err / peak[k])
