@@ -43,7 +43,8 @@ from __future__ import annotations
 
 import math
 
-from ..core import gust
+from ..core import gust, turbulence, turbulence_signal
+from ..core.block_variables import turbulence_parameters
 from . import _fmu_runtime as rt
 
 from pythonfmu.enums import Fmi2Causality
@@ -51,6 +52,8 @@ from pythonfmu.enums import Fmi2Causality
 DEFAULT_STATIONS = 8
 H_MIN, H_MAX = gust.GRADIENT_MIN, gust.GRADIENT_MAX  #: CS-25 gust gradient range, m
 H_L_RTOL = 1e-12  #: relative tolerance within which an explicit H counts as equal to L / 2
+SHAPE_ONE_MINUS_COSINE, SHAPE_TURBULENCE = 1, 2   #: the values of the parameter ``shape``
+TURBULENCE_REALS = ("sigma", "turbulence_scale", "omega_min", "omega_max", "fade")
 
 
 def gust_gradient(h: float, length: float, h_start: float) -> float:
@@ -82,7 +85,8 @@ class GustGenerator(rt.GustromSlave):
     """FMI 2.0 co-simulation slave producing the '1-cos' gust velocities at n gust stations."""
 
     author = "gustrom"
-    description = "CS-25.341(a) '1-cos' discrete gust at the ROM gust stations (body axes, SI)"
+    description = ("CS-25.341(a) '1-cos' discrete gust or CS-25.341(b) von Karman turbulence at the ROM gust stations "
+                   "(body axes, SI)")
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -113,6 +117,12 @@ class GustGenerator(rt.GustromSlave):
         self.add_integer("direction", 1, description="gust direction: 1 = vertical (up-gust for U_ds > 0), 2 = lateral (+y)")
         self.add_real("t_start", 1.0, causality=par, unit="s", description="time when the gust front reaches station 1")
         self.add_boolean("allow_any_length", False, description="accept any H > 0 instead of the CS-25 range 9..107 m")
+        for var in turbulence_parameters():
+            if var.type == "Integer":
+                self.add_integer(var.signal.name, var.start, description=var.signal.description)
+            else:
+                self.add_real(var.signal.name, var.start, causality=par, unit=var.signal.unit,
+                              description=var.signal.description)
         self.station_names = rt.names("station.x", n)
         for i, (name, x) in enumerate(zip(self.station_names, default_station_positions(n)), start=1):
             self.add_real(name, x, causality=par, unit="m",
@@ -137,8 +147,11 @@ class GustGenerator(rt.GustromSlave):
         for i in range(n):
             self.add_real(self.v_dot_names[i], 0.0, causality=out, unit="m/s2", depends_on=(),
                           description=f"time rate of gust.v at station {i + 1}")
+        self.add_real("gust.sigma", 0.0, causality=out, unit="m/s", depends_on=(),
+                      description="RMS gust velocity of the turbulence used (TAS; 0 for the '1-cos' gust)")
         self.finish_registration()
         self.h_start = self.values["H"]  # after build-time start values: "H not set" reference
+        self.cosines: tuple[tuple, turbulence_signal.TurbulenceComponents] | None = None
 
     # ----------------------------------------------------------------------------------------
     def design_velocity(self, gradient: float) -> float:
@@ -164,9 +177,14 @@ class GustGenerator(rt.GustromSlave):
     def check_parameters(self) -> None:
         v = self.values
         for name in ("H", "Fg", "MLW", "MTOW", "MZFW", "Zmo", "altitude", "airspeed", "amplitude",
-                     "t_start", *self.station_names):
+                     "t_start", *TURBULENCE_REALS, *self.station_names):
             rt.check_finite(name, v[name])
-        self.h = self.checked_gradient()
+        if v["shape"] not in (SHAPE_ONE_MINUS_COSINE, SHAPE_TURBULENCE):
+            raise rt.ParameterError(f"'shape' must be 1 ('1-cos' gust) or 2 (von Karman turbulence), "
+                                    f"got {v['shape']!r}")
+        discrete = v["shape"] == SHAPE_ONE_MINUS_COSINE
+        if discrete:
+            self.h = self.checked_gradient()
         if v["airspeed"] <= 0.0:
             raise rt.ParameterError(f"'airspeed' must be > 0, got {v['airspeed']!r} m/s")
         if v["t_start"] < self.start_time:
@@ -181,13 +199,50 @@ class GustGenerator(rt.GustromSlave):
             if v[name] > x1:
                 raise rt.ParameterError(f"'{name}' = {v[name]!r} m lies ahead of station.x[1] = {x1!r} m "
                                         "(station 1 must be the most forward)")
-        if v["amplitude"] == 0.0:
+        if not discrete:
+            self.check_turbulence()
+        elif v["amplitude"] == 0.0:
             try:
                 self.u_ds = self.design_velocity(self.h)
             except ValueError as exc:
                 raise rt.ParameterError(str(exc)) from None
         else:
             self.u_ds = v["amplitude"]
+
+    def turbulence_intensity(self) -> float:
+        """σ (TAS, m/s): ``sigma``, or for ``sigma`` = 0 U_σ = U_σref(altitude) F_g, CS-25.341(b)(3)."""
+        v = self.values
+        if v["sigma"] < 0.0:
+            raise rt.ParameterError(f"'sigma' must be >= 0 (0 = CS-25 U_sigma), got {v['sigma']!r} m/s")
+        if v["sigma"] > 0.0:
+            return v["sigma"]
+        try:
+            fg = v["Fg"] if v["Fg"] > 0.0 else gust.flight_profile_alleviation(v["MLW"], v["MTOW"], v["MZFW"], v["Zmo"])
+        except ValueError as exc:
+            raise rt.ParameterError(str(exc)) from None
+        try:
+            return turbulence.turbulence_intensity(v["altitude"], fg)
+        except ValueError as exc:
+            raise rt.ParameterError(f"{exc} (give an explicit 'sigma' instead)") from None
+
+    def check_turbulence(self) -> None:
+        """Check the turbulence parameters and set σ and the cosines (kept while the parameters stay)."""
+        v = self.values
+        self.sigma = self.turbulence_intensity()
+        if v["turbulence_scale"] <= 0.0:
+            raise rt.ParameterError(f"'turbulence_scale' must be > 0, got {v['turbulence_scale']!r} m")
+        if not 2 <= v["components"] <= turbulence_signal.MAX_COMPONENTS:
+            raise rt.ParameterError(f"'components' must be in 2..{turbulence_signal.MAX_COMPONENTS}, "
+                                    f"got {v['components']!r}")
+        if not 0.0 < v["omega_min"] < v["omega_max"]:
+            raise rt.ParameterError(f"'omega_min' = {v['omega_min']!r} rad/s and 'omega_max' = {v['omega_max']!r} "
+                                    "rad/s must satisfy 0 < omega_min < omega_max")
+        if v["fade"] < 0.0:
+            raise rt.ParameterError(f"'fade' must be >= 0, got {v['fade']!r} s")
+        key = (v["seed"], self.sigma, v["airspeed"], v["omega_min"], v["omega_max"], v["components"],
+               v["turbulence_scale"])
+        if self.cosines is None or self.cosines[0] != key:
+            self.cosines = key, turbulence_signal.components(*key)
 
     def start(self) -> None:
         self.evaluate(self.time)
@@ -198,12 +253,16 @@ class GustGenerator(rt.GustromSlave):
     def evaluate(self, t: float) -> None:
         """Set every output to its value at time ``t``."""
         v = self.values
+        if v["shape"] == SHAPE_TURBULENCE:
+            self.evaluate_turbulence(t)
+            return
         h, speed, u_ds = self.h, v["airspeed"], self.u_ds
         vertical = v["direction"] == 1
         x1, t_start = v[self.station_names[0]], v["t_start"]
         sign = gust.UP_GUST_SIGN
         v["gust.U_ds"] = u_ds
         v["gust.H"] = h
+        v["gust.sigma"] = 0.0
         for i in range(self.n):
             s = gust.penetration(t, v[self.station_names[i]], x1, speed, t_start)
             u, du_ds = gust.one_minus_cosine(s, h, u_ds)
@@ -214,3 +273,16 @@ class GustGenerator(rt.GustromSlave):
             else:
                 v[self.w_names[i]], v[self.w_dot_names[i]] = 0.0, 0.0
                 v[self.v_names[i]], v[self.v_dot_names[i]] = u, du
+
+    def evaluate_turbulence(self, t: float) -> None:
+        """The frozen turbulence at time ``t``: station i at τ_i = t - t_start - (x_1 - x_i) / U_inf."""
+        v = self.values
+        x = [v[name] for name in self.station_names]
+        tau = [(t - v["t_start"]) - (x[0] - xi) / v["airspeed"] for xi in x]
+        w, w_dot = turbulence_signal.station_signal(self.cosines[1], tau, v["fade"])
+        v["gust.U_ds"], v["gust.H"], v["gust.sigma"] = 0.0, 0.0, self.sigma
+        vertical = v["direction"] == 1
+        for i in range(self.n):
+            u, du = float(w[i]), float(w_dot[i])
+            v[self.w_names[i]], v[self.w_dot_names[i]] = (u, du) if vertical else (0.0, 0.0)
+            v[self.v_names[i]], v[self.v_dot_names[i]] = (0.0, 0.0) if vertical else (u, du)

@@ -17,6 +17,8 @@ from native_support import NativeValueBlock, per_output_errors
 
 from gustrom.builder.export import native_fmu
 from gustrom.builder.export.fmi_common import FmuExportError
+from gustrom.core.gust import flight_profile_alleviation
+from gustrom.core.turbulence import turbulence_intensity
 
 POOL = Pool()
 GUST_STATIONS = {"station.x[1]": 12.0, "station.x[2]": 3.5, "station.x[3]": -8.0, "station.x[4]": -26.0}
@@ -178,6 +180,39 @@ def test_gust_generator_outputs_in_initialisation_mode_are_those_at_the_start_ti
     drv.fmu.exitInitializationMode()
     np.testing.assert_array_equal(drv.get(gust.outputs), before)
     assert before[gust.outputs.index("gust.H")] == 20.0 and before[gust.outputs.index("gust.w[1]")] < -1.0
+
+
+TURBULENCE_CASES = {
+    "vertical, U_sigma from the masses": {"shape": 2, "seed": 7, "t_start": 0.5},
+    "lateral, explicit sigma, negative seed, no fade": {"shape": 2, "direction": 2, "seed": -123456, "sigma": 3.0,
+                                                        "fade": 0.0, "components": 64, "omega_max": 40.0},
+    "two cosines, long scale, stratosphere, Fg": {"shape": 2, "components": 2, "turbulence_scale": 2500.0,
+                                                  "altitude": 15000.0, "Fg": 0.8, "omega_min": 0.5},
+}
+
+
+@pytest.mark.parametrize("case", list(TURBULENCE_CASES))
+def test_gust_generator_turbulence_matches_the_pythonfmu_fmu(gust, case) -> None:
+    """Von Karman turbulence (gustrom_turbulence.c against gustrom/core/turbulence_signal.py): every output to
+    1e-9 over 8 s at 4 ms, still air before the front, sigma as CS-25.341(b)(3) gives it."""
+    start = TURBULENCE_CASES[case]
+    y, _ = compare(gust, np.zeros((2000, 0)), 0.004, start)
+    name = "gust.v[4]" if start.get("direction") == 2 else "gust.w[4]"
+    values = y[:, gust.outputs.index(name)]
+    t4 = start.get("t_start", 1.0) + (12.0 + 26.0) / (0.85 * 299.5)        # the front at station 4
+    t = 0.004 * np.arange(2000)
+    assert np.all(values[t < t4] == 0.0) and np.std(values[t > t4 + 2.5]) > 0.1
+    fg = start.get("Fg") or flight_profile_alleviation(190000.0, 260000.0, 180000.0, 13100.0)
+    sigma = start.get("sigma") or turbulence_intensity(start.get("altitude", 10000.0), fg)
+    assert y[0, gust.outputs.index("gust.sigma")] == pytest.approx(sigma, rel=1e-15)
+    assert np.all(y[:, gust.outputs.index("gust.U_ds")] == 0.0)
+
+
+def test_gust_generator_turbulence_seeds_give_other_realisations(gust) -> None:
+    one, other = (native_run(gust, 2, np.zeros((500, 0)), 0.01, {"shape": 2, "seed": s, "t_start": 0.0})
+                  for s in (1, 2))
+    k = gust.outputs.index("gust.w[1]")
+    assert np.corrcoef(one[200:, k], other[200:, k])[0, 1] < 0.5 and np.std(one[200:, k]) > 0.1
 
 
 # ---------------------------------------------------------------------------------------------

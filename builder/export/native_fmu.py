@@ -74,8 +74,10 @@ LINK_FLAGS = ("-shared", "-Wl,--build-id=none")
 CROSS_COMPILE_FLAGS = (*COMPILE_FLAGS, "-ffp-contract=off")
 CROSS_LINK_FLAGS = ("-shared", "-s")
 _CORE_SOURCES = ("gustrom_runtime.c", "gustrom_blocks.c", "gustrom_linear_rom.c", "gustrom_values.c",
-                 "gustrom_gust_generator.c", "gustrom_flight_dynamics.c", "gustrom_linalg.c", "gustrom_sha256.c")
-_CORE_HEADERS = ("gustrom_block.h", "gustrom_runtime.h", "gustrom_values.h", "gustrom_linalg.h", "gustrom_sha256.h")
+                 "gustrom_gust_generator.c", "gustrom_turbulence.c", "gustrom_flight_dynamics.c", "gustrom_linalg.c",
+                 "gustrom_sha256.c")
+_CORE_HEADERS = ("gustrom_block.h", "gustrom_runtime.h", "gustrom_values.h", "gustrom_turbulence.h", "gustrom_linalg.h",
+                 "gustrom_sha256.h")
 MAX_STATIONS = 250                     # gustrom_values.c / gustrom_gust_generator.c
 _API = {2: ("gustrom_fmi2.c", ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")),
         3: ("gustrom_fmi3.c", ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"))}
@@ -124,8 +126,8 @@ BLOCKS: dict[str, Block] = {
     "aero": Block(2, "GustROM", "Native C build of the split system's aerodynamic gust ROM (rate hold): motion and "
                   "gust at the ROM stations in; aero.F, aero.M, CL, Cm and GAFs out, without apparent mass",
                   "added_mass"),
-    "gust_generator": Block(3, "GustGenerator", "Native C build of the CS-25.341(a) '1-cos' discrete gust at the ROM "
-                            "gust stations (body axes, SI)"),
+    "gust_generator": Block(3, "GustGenerator", "Native C build of the CS-25.341(a) '1-cos' discrete gust or the "
+                            "CS-25.341(b) von Karman turbulence at the ROM gust stations (body axes, SI)"),
     "flight_dynamics": Block(4, "FlightDynamics6DOF", "Native C build of the nonlinear 6-DOF rigid-body flight "
                              "dynamics with thrust, gravity, trim loads and apparent mass"),
 }

@@ -23,6 +23,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "gustrom_turbulence.h"
 #include "gustrom_values.h"
 
 #define GR_PI 3.14159265358979323846
@@ -33,6 +34,8 @@
 #define H_L_RTOL 1e-12           /* an explicit H equal to L / 2 within this counts as equal */
 #define UP_GUST_SIGN (-1.0)      /* w = -U: an up-gust in z-down axes */
 #define Z_MO_LIMIT 76200.0       /* m: Z_mo at which F_gz reaches 0 */
+#define SHAPE_ONE_MINUS_COSINE 1.0
+#define SHAPE_TURBULENCE 2.0
 
 /* ISA (gustrom/core/atmosphere.py, ISO 2533) */
 #define T_SEA_LEVEL 288.15
@@ -45,7 +48,8 @@
 
 /* Parameters (value reference - 1), then station.x[1..n]; outputs gust.U_ds, gust.H, then
  * gust.w, gust.w_dot, gust.v, gust.v_dot (n each). */
-enum { H, L, FG, MLW, MTOW, MZFW, ZMO, ALTITUDE, AIRSPEED, AMPLITUDE, DIRECTION, T_START, ANY_LENGTH, STATION };
+enum { H, L, FG, MLW, MTOW, MZFW, ZMO, ALTITUDE, AIRSPEED, AMPLITUDE, DIRECTION, T_START, ANY_LENGTH,
+       SHAPE, SEED, SIGMA, TURBULENCE_SCALE, OMEGA_MIN, OMEGA_MAX, COMPONENTS, FADE, STATION };
 
 static const GrGroup GROUPS[] = {
     {"H", 1, GR_REAL, GR_PARAMETER}, {"L", 1, GR_REAL, GR_PARAMETER}, {"Fg", 1, GR_REAL, GR_PARAMETER},
@@ -53,10 +57,15 @@ static const GrGroup GROUPS[] = {
     {"Zmo", 1, GR_REAL, GR_PARAMETER}, {"altitude", 1, GR_REAL, GR_PARAMETER},
     {"airspeed", 1, GR_REAL, GR_PARAMETER}, {"amplitude", 1, GR_REAL, GR_PARAMETER},
     {"direction", 1, GR_INTEGER, GR_PARAMETER}, {"t_start", 1, GR_REAL, GR_PARAMETER},
-    {"allow_any_length", 1, GR_BOOLEAN, GR_PARAMETER}, {"station.x", GR_STATIONS, GR_REAL, GR_PARAMETER},
+    {"allow_any_length", 1, GR_BOOLEAN, GR_PARAMETER}, {"shape", 1, GR_INTEGER, GR_PARAMETER},
+    {"seed", 1, GR_INTEGER, GR_PARAMETER}, {"sigma", 1, GR_REAL, GR_PARAMETER},
+    {"turbulence_scale", 1, GR_REAL, GR_PARAMETER}, {"omega_min", 1, GR_REAL, GR_PARAMETER},
+    {"omega_max", 1, GR_REAL, GR_PARAMETER}, {"components", 1, GR_INTEGER, GR_PARAMETER},
+    {"fade", 1, GR_REAL, GR_PARAMETER}, {"station.x", GR_STATIONS, GR_REAL, GR_PARAMETER},
     {"gust.U_ds", 1, GR_REAL, GR_OUTPUT}, {"gust.H", 1, GR_REAL, GR_OUTPUT},
     {"gust.w", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.w_dot", GR_STATIONS, GR_REAL, GR_OUTPUT},
-    {"gust.v", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.v_dot", GR_STATIONS, GR_REAL, GR_OUTPUT}};
+    {"gust.v", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.v_dot", GR_STATIONS, GR_REAL, GR_OUTPUT},
+    {"gust.sigma", 1, GR_REAL, GR_OUTPUT}};
 static const GrLayout LAYOUT = {GROUPS, sizeof GROUPS / sizeof GROUPS[0], 0, MAX_STATIONS};
 
 typedef struct {
@@ -64,6 +73,8 @@ typedef struct {
     double h_start;              /* H's start value: an H equal to it counts as not set */
     double h, u_ds;              /* gust gradient and design velocity of the parameters (prepare) */
     double t_out;                /* time of the outputs in v */
+    double sigma;                /* RMS turbulence velocity of the parameters (prepare, turbulence) */
+    GrTurbulence turbulence;     /* its cosines (prepare, turbulence) */
 } Gust;
 
 /* ------------------------------------------------------------------------------------------ */
@@ -126,6 +137,19 @@ static int alleviation_factor(const double *p, double *fg, GrMsg *msg)
     return 1;
 }
 
+/* CS-25.341(b)(3)(i) U_sigma_ref (m/s TAS): 27.43 at 0 m, linear to 24.08 at 7315 m, constant to 18288 m;
+ * 0 with msg outside 0..18288 m (gustrom/core/turbulence.py). */
+static int reference_turbulence_intensity(double altitude, double *u_ref, GrMsg *msg)
+{
+    if (!(altitude >= 0.0 && altitude <= 18288.0)) {
+        gr_msg(msg, "altitude %.17g m is outside the CS-25 turbulence range [0, 18288] m (give an explicit 'sigma' "
+               "instead)", altitude);
+        return 0;
+    }
+    *u_ref = altitude <= 7315.0 ? 27.43 + (24.08 - 27.43) * (altitude - 0.0) / (7315.0 - 0.0) : 24.08;
+    return 1;
+}
+
 /* ------------------------------------------------------------------------------------------ */
 /* parameters                                                                                  */
 /* ------------------------------------------------------------------------------------------ */
@@ -152,16 +176,61 @@ static int gust_gradient(const Gust *g, double *h, GrMsg *msg)
     return 1;
 }
 
-/* Check the parameters (in the order of the Python slave) and derive H and U_ds; 0 with msg. */
+/* Check the turbulence parameters and derive sigma and the cosines; 0 with msg. */
+static int prepare_turbulence(Gust *g, GrMsg *msg)
+{
+    const double *p = g->v.value;
+    double fg, u_ref;
+    if (p[SIGMA] < 0.0) {
+        gr_msg(msg, "'sigma' must be >= 0 (0 = CS-25 U_sigma), got %.17g m/s", p[SIGMA]);
+        return 0;
+    }
+    if (p[SIGMA] > 0.0) {
+        g->sigma = p[SIGMA];
+    } else {                     /* U_sigma = U_sigma_ref F_g */
+        fg = p[FG];
+        if ((fg <= 0.0 && !alleviation_factor(p, &fg, msg)) || !reference_turbulence_intensity(p[ALTITUDE], &u_ref, msg))
+            return 0;
+        g->sigma = u_ref * fg;
+    }
+    if (!(p[TURBULENCE_SCALE] > 0.0)) {
+        gr_msg(msg, "'turbulence_scale' must be > 0, got %.17g m", p[TURBULENCE_SCALE]);
+        return 0;
+    }
+    if (!(p[COMPONENTS] >= 2.0 && p[COMPONENTS] <= GR_TURBULENCE_MAX)) {
+        gr_msg(msg, "'components' must be in 2..%u, got %.17g", GR_TURBULENCE_MAX, p[COMPONENTS]);
+        return 0;
+    }
+    if (!(p[OMEGA_MIN] > 0.0 && p[OMEGA_MIN] < p[OMEGA_MAX])) {
+        gr_msg(msg, "'omega_min' = %.17g rad/s and 'omega_max' = %.17g rad/s must satisfy 0 < omega_min < omega_max",
+               p[OMEGA_MIN], p[OMEGA_MAX]);
+        return 0;
+    }
+    if (!(p[FADE] >= 0.0)) {
+        gr_msg(msg, "'fade' must be >= 0, got %.17g s", p[FADE]);
+        return 0;
+    }
+    gr_turbulence_components(&g->turbulence, (int32_t)p[SEED], g->sigma, p[AIRSPEED], p[OMEGA_MIN], p[OMEGA_MAX],
+                             (uint32_t)p[COMPONENTS], p[TURBULENCE_SCALE]);
+    return 1;
+}
+
+/* Check the parameters (in the order of the Python slave) and derive H and U_ds, or sigma and the
+ * cosines of the turbulence; 0 with msg. */
 static int prepare(Gust *g, GrMsg *msg)
 {
     const double *p = g->v.value, *x = p + STATION;
     const uint32_t n = g->v.n_stations;
+    const int discrete = p[SHAPE] == SHAPE_ONE_MINUS_COSINE;
     double fg, u_ref;
     uint32_t i;
     if (g->v.prepared)
         return 1;
-    if (!gust_gradient(g, &g->h, msg))
+    if (!discrete && p[SHAPE] != SHAPE_TURBULENCE) {
+        gr_msg(msg, "'shape' must be 1 ('1-cos' gust) or 2 (von Karman turbulence), got %.17g", p[SHAPE]);
+        return 0;
+    }
+    if (discrete && !gust_gradient(g, &g->h, msg))
         return 0;
     if (!(p[AIRSPEED] > 0.0)) {
         gr_msg(msg, "'airspeed' must be > 0, got %.17g m/s", p[AIRSPEED]);
@@ -190,7 +259,10 @@ static int prepare(Gust *g, GrMsg *msg)
             return 0;
         }
     }
-    if (p[AMPLITUDE] != 0.0) {
+    if (!discrete) {
+        if (!prepare_turbulence(g, msg))
+            return 0;
+    } else if (p[AMPLITUDE] != 0.0) {
         g->u_ds = p[AMPLITUDE];
     } else {                     /* U_ds = U_ref F_g (H / 107 m)^(1/6), EAS -> TAS */
         fg = p[FG];
@@ -205,7 +277,29 @@ static int prepare(Gust *g, GrMsg *msg)
 /* ------------------------------------------------------------------------------------------ */
 /* outputs                                                                                     */
 /* ------------------------------------------------------------------------------------------ */
-/* The outputs at time t into out (gust.U_ds, gust.H, w, w_dot, v, v_dot). */
+/* The turbulence's outputs at time t (gust.U_ds = gust.H = 0, gust.sigma = sigma): station i at
+ * tau_i = t - t_start - (x_1 - x_i) / U_inf. */
+static void evaluate_turbulence(const Gust *g, double t, double *out)
+{
+    const double *p = g->v.value, *x = p + STATION;
+    const uint32_t n = g->v.n_stations;
+    const int vertical = p[DIRECTION] == 1.0;
+    double *w = out + 2, *w_dot = w + n, *v = w_dot + n, *v_dot = v + n;
+    uint32_t i;
+    out[0] = out[1] = 0.0;
+    out[2 + 4 * n] = g->sigma;
+    for (i = 0; i < n; i++) {
+        const double tau = (t - p[T_START]) - (x[0] - x[i]) / p[AIRSPEED];
+        double u, du;
+        gr_turbulence_station(&g->turbulence, tau, p[FADE], &u, &du);
+        w[i] = vertical ? u : 0.0;
+        w_dot[i] = vertical ? du : 0.0;
+        v[i] = vertical ? 0.0 : u;
+        v_dot[i] = vertical ? 0.0 : du;
+    }
+}
+
+/* The outputs at time t into out (gust.U_ds, gust.H, w, w_dot, v, v_dot, gust.sigma). */
 static void evaluate(const Gust *g, double t, double *out)
 {
     const double *p = g->v.value, *x = p + STATION;
@@ -214,8 +308,13 @@ static void evaluate(const Gust *g, double t, double *out)
     const int vertical = p[DIRECTION] == 1.0;
     double *w = out + 2, *w_dot = w + n, *v = w_dot + n, *v_dot = v + n;
     uint32_t i;
+    if (p[SHAPE] == SHAPE_TURBULENCE) {
+        evaluate_turbulence(g, t, out);
+        return;
+    }
     out[0] = u_ds;
     out[1] = h;
+    out[2 + 4 * n] = 0.0;
     for (i = 0; i < n; i++) {
         const double s = speed * (t - p[T_START]) - (x[0] - x[i]);
         double u = 0.0, du = 0.0;

@@ -18,7 +18,7 @@ from .atmosphere import G0
 from .signals import Signal, added_mass_unit
 
 __all__ = ["BlockVariable", "GUST_GENERATOR_STATIONS", "FLIGHT_DYNAMICS_DEFAULTS", "default_station_positions",
-           "trim_force", "gust_generator_variables", "flight_dynamics_variables", "with_start_values"]
+           "trim_force", "gust_generator_variables", "turbulence_parameters", "flight_dynamics_variables", "with_start_values"]
 
 #: The GustGenerator's default number of gust stations.
 GUST_GENERATOR_STATIONS = 8
@@ -88,6 +88,7 @@ def gust_generator_variables(n_stations: int = GUST_GENERATOR_STATIONS) -> tuple
         _real("t_start", "s", "time when the gust front reaches station 1", par, 1.0),
         BlockVariable(Signal("allow_any_length", "", "accept any H > 0 instead of the CS-25 range 9..107 m"),
                       "Boolean", par, False),
+        *turbulence_parameters(),
     ]
     x = default_station_positions(n_stations)
     rows += _vector("station.x", n_stations, "m", lambda i: f"body x of gust station {i + 1} relative to the CG "
@@ -100,7 +101,27 @@ def gust_generator_variables(n_stations: int = GUST_GENERATOR_STATIONS) -> tuple
     rows += _vector("gust.v", n_stations, "m/s", lambda i: f"lateral gust velocity at station {i + 1} (along body +y)",
                     out)
     rows += _vector("gust.v_dot", n_stations, "m/s2", lambda i: f"time rate of gust.v at station {i + 1}", out)
+    rows.append(_real("gust.sigma", "m/s", "RMS gust velocity of the turbulence used (TAS; 0 for the '1-cos' gust)",
+                      out))
     return tuple(rows)
+
+
+def turbulence_parameters() -> list[BlockVariable]:
+    """The GustGenerator's parameters of its continuous-turbulence mode (gustrom.core.turbulence_signal)."""
+    par = "parameter"
+    return [
+        BlockVariable(Signal("shape", "", "gust shape: 1 = CS-25.341(a) '1-cos' discrete gust, 2 = CS-25.341(b) "
+                             "von Karman continuous turbulence"), "Integer", par, 1),
+        BlockVariable(Signal("seed", "", "seed of the turbulence realisation (any Int32; splitmix64)"),
+                      "Integer", par, 1),
+        _real("sigma", "m/s", "RMS turbulence velocity (TAS); 0 = CS-25 U_sigma = U_sigma_ref(altitude) F_g", par, 0.0),
+        _real("turbulence_scale", "m", "von Karman scale length of the turbulence (CS-25: 762 m)", par, 762.0),
+        _real("omega_min", "rad/s", "lowest log-spaced frequency bin edge of the turbulence (a bin 0..omega_min "
+              "below it)", par, 0.01),
+        _real("omega_max", "rad/s", "top of the turbulence band (no content above it)", par, 100.0),
+        BlockVariable(Signal("components", "", "number of cosines of the turbulence, 2..4096"), "Integer", par, 256),
+        _real("fade", "s", "raised-cosine fade-in of the turbulence after its front reaches a station", par, 2.0),
+    ]
 
 
 # ---------------------------------------------------------------------------------------------
