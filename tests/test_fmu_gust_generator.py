@@ -150,6 +150,16 @@ BAD = [
     ({"L": -1.0}, "'L'"),
     ({"L": float("nan")}, "'L'"),
     ({"L": 230.0}, "'L'"),  # H = L/2 = 115 m is outside 9..107 m
+    ({"shape": 3}, "'shape'"),
+    ({"shape": 2, "sigma": -1.0}, "'sigma'"),
+    ({"shape": 2, "altitude": 19000.0}, "'sigma'"),   # no CS-25 U_sigma there: give sigma
+    ({"shape": 2, "components": 1}, "'components'"),
+    ({"shape": 2, "components": 4097}, "'components'"),
+    ({"shape": 2, "omega_min": 0.0}, "'omega_min'"),
+    ({"shape": 2, "omega_max": 0.005}, "'omega_max'"),
+    ({"shape": 2, "fade": -0.1}, "'fade'"),
+    ({"shape": 2, "turbulence_scale": 0.0}, "'turbulence_scale'"),
+    ({"shape": 2, "sigma": float("inf")}, "'sigma'"),
 ]
 
 

@@ -160,6 +160,41 @@ def test_gust_parameters_are_checked_as_the_pythonfmu_fmu_checks_them(gust, vers
 
 
 @pytest.mark.parametrize("version", VERSIONS)
+def test_turbulence_parameters_are_checked_as_the_pythonfmu_fmu_checks_them(gust, version) -> None:
+    for start, text in (({"shape": 0}, "'shape' must be 1 ('1-cos' gust) or 2 (von Karman turbulence), got 0"),
+                        ({"shape": 2, "sigma": -1.0}, "'sigma' must be >= 0 (0 = CS-25 U_sigma), got -1 m/s"),
+                        ({"shape": 2, "altitude": 19000.0}, "altitude 19000 m is outside the CS-25 turbulence range "
+                                                            "[0, 18288] m (give an explicit 'sigma' instead)"),
+                        ({"shape": 2, "MZFW": 0.0}, "'MZFW' must be finite and > 0"),
+                        ({"shape": 2, "turbulence_scale": -762.0}, "'turbulence_scale' must be > 0"),
+                        ({"shape": 2, "components": 1}, "'components' must be in 2..4096, got 1"),
+                        ({"shape": 2, "components": 5000}, "'components' must be in 2..4096, got 5000"),
+                        ({"shape": 2, "omega_min": 2.0, "omega_max": 1.0}, "'omega_min' = 2 rad/s and 'omega_max' = "
+                                                                           "1 rad/s must satisfy 0 < omega_min"),
+                        ({"shape": 2, "fade": -1.0}, "'fade' must be >= 0, got -1 s")):
+        refused_at_initialisation(gust, version, start, text)
+    accepted(gust, version, {"shape": 2, "altitude": 19000.0, "sigma": 2.0, "H": 500.0})   # H unused by turbulence
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_turbulence_resets_and_rolls_back_bit_identically(gust, version) -> None:
+    start = {"shape": 2, "seed": 99, "t_start": 0.0, "fade": 0.05}
+    drv = accepted(gust, version, start)
+    v = inputs_for(gust, 40, 4)
+    first = drv.run(gust.inputs, gust.outputs, v, H)
+    assert np.std(first[:, gust.outputs.index("gust.w[1]")]) > 0.01
+    drv.fmu.reset()
+    drv.init(start)
+    drv.run(gust.inputs, gust.outputs, v[:10], H)
+    t10, state = drv.t, drv.get_state()
+    np.testing.assert_array_equal(drv.run(gust.inputs, gust.outputs, v[10:], H), first[10:])
+    drv.set_state(state)
+    drv.t = t10
+    np.testing.assert_array_equal(drv.run(gust.inputs, gust.outputs, v[10:], H), first[10:])
+    drv.free_state(state)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
 def test_outputs_read_during_initialisation_report_refused_parameters(gust, version) -> None:
     drv = gust.driver(version)
     enter(drv)
@@ -199,9 +234,9 @@ def test_a_resource_of_another_station_count_or_bad_start_values_is_refused(gust
     cases = [  # (block, payload change, consistent token?, text)
         (gust, _field(0, 5), False, "belongs to the instantiation token"),
         (gust, _field(0, 5), True, "a resource of another station count than modelDescription.xml"),
-        (gust, _field(0, 3), True, "with 3 gust stations the block has 30 variables"),
+        (gust, _field(0, 3), True, "with 3 gust stations the block has 39 variables"),
         (gust, _field(0, 0), True, "0 gust stations: expected 1..250"),
-        (gust, _one_more_station, True, "payload of 152 bytes, 18 start values need 160"),
+        (gust, _one_more_station, True, "payload of 216 bytes, 26 start values need 224"),
         (gust, _field(3, 1), True, "the reserved header field is 1"),
         (gust, _start(10, 1.5), True, "the start value 1.5 of 'direction' is not an Int32"),
         (gust, _start(12, 2.0), True, "the start value 2 of 'allow_any_length' is not a Boolean"),
