@@ -208,6 +208,20 @@ def test_gust_generator_turbulence_matches_the_pythonfmu_fmu(gust, case) -> None
     assert np.all(y[:, gust.outputs.index("gust.U_ds")] == 0.0)
 
 
+def test_gust_generator_turbulence_is_frozen_station_i_sees_station_1_delayed(gust) -> None:
+    """w_i(t) = w_1(t - (x_1 - x_i) / U): at 250 m/s the delays of the stations at 3.5, -8, -26 m are 17, 40 and 76
+    steps of 2 ms; equal to 1e-10 of the largest value (the time sums round), rates too."""
+    start = {"shape": 2, "seed": 5, "airspeed": 250.0, "t_start": 0.0, "fade": 0.3}
+    y = native_run(gust, 2, np.zeros((1500, 0)), 0.002, start)
+    for name in ("gust.w", "gust.w_dot"):
+        first = y[:, gust.outputs.index(f"{name}[1]")]
+        scale = np.max(np.abs(first))
+        for i, delay in ((2, 17), (3, 40), (4, 76)):
+            late = y[:, gust.outputs.index(f"{name}[{i}]")]
+            assert np.max(np.abs(late[delay:] - first[:-delay])) < 1e-10 * scale, (name, i)
+            assert np.all(late[:delay] == 0.0)
+
+
 def test_gust_generator_turbulence_seeds_give_other_realisations(gust) -> None:
     one, other = (native_run(gust, 2, np.zeros((500, 0)), 0.01, {"shape": 2, "seed": s, "t_start": 0.0})
                   for s in (1, 2))

@@ -52,6 +52,7 @@ from gustrom.builder.reduction.pod import SNAPSHOT_KINDS, PODBasis, pod
 from gustrom.builder.reduction.rom import ReducedModel, build_rom, fourier_superposition
 from gustrom.builder.fom.time_domain import simulate_fom
 from gustrom.core.errors import GustromError, InputError, require_choice, require_positive
+from gustrom.core.load_spectra import frequency_band
 from gustrom.builder.fom.station_loads import LOAD_NAMES
 from .documents import AircraftInfo, BuildSummary, CaseEntry, ComparisonRow, CostInfo, FomInfo, FourierCheck, \
     FmuSetInfo, GustRun, IdentificationInfo, PodInfo, RomInfo, RomVariant, StationInfo, TrimInfo, TurbulenceAnalysis, \
@@ -288,7 +289,8 @@ class Builder:
         """OUT/fmus, OUT/fmus/fmi3, OUT/fmus-python: the native and pythonfmu sets (:mod:`~gustrom.builder.export.fmu_sets`)."""
         from gustrom.builder.export.fmu_sets import BlockData, write_fmu_sets
         st = roms["combined"].station_x
-        gust_values = {"airspeed": fom.speed, "altitude": fom.aircraft.flight.altitude, "direction": 1}
+        gust_values = {"airspeed": fom.speed, "altitude": fom.aircraft.flight.altitude, "direction": 1,
+                       "omega_max": frequency_band(fom.speed, fom.aircraft.reference.c_ref, self.o.k_max)[1]}
         gust_values.update({f"station.x[{i + 1}]": float(x) for i, x in enumerate(st)})
         data = BlockData(coupled_model=roms["combined"].model.save(self.tmp / "rom" / "rom_combined.npz"),
                          aero_model=self.tmp / "rom" / "rom_aero.npz", n_stations=len(st),
