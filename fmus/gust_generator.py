@@ -1,4 +1,4 @@
-"""GustGenerator FMU: the CS-25.341(a) '1-cos' discrete gust at the aircraft's gust stations.
+"""GustGenerator FMU: the CS-25.341(a) '1-cos' discrete gust or CS-25.341(b) turbulence at the aircraft's gust stations.
 
 Gust shape, travel and design velocity are those of :mod:`gustrom.core.gust`
 (CS-25.341(a)(2), (5), (6))::
@@ -35,6 +35,17 @@ design velocity is an up-gust) and ``gust.w_dot[i]`` for ``direction`` = 1 (vert
 dU/dt = (U_ds / 2) (pi / H) sin(pi s / H) U_inf. Outputs are evaluated exactly at each
 communication point (no integration). ``gust.U_ds`` is the design velocity used (TAS, m/s)
 and ``gust.H`` the gust gradient used (m).
+
+Continuous turbulence (``shape`` = 2; ``shape`` = 1, the default, is the '1-cos' gust above):
+the CS-25.341(b) von Kármán gust of :mod:`gustrom.core.turbulence_signal`, the realisation
+``seed`` of ``components`` cosines over 0 … ``omega_max`` (log bins from ``omega_min``), scale
+``turbulence_scale``, RMS σ = ``sigma`` or, for ``sigma`` = 0, U_σ = U_σref(altitude) F_g
+(CS-25.341(b)(3), F_g as above). Frozen: its front reaches station i at
+t_start + (x_1 − x_i)/U_inf, with a raised-cosine fade-in over ``fade`` seconds, so station i
+sees station 1's signal delayed by (x_1 − x_i)/U_inf. ``gust.w[i]`` (direction 1, body z down)
+or ``gust.v[i]`` (direction 2) is the gust velocity, the rate analytic; ``gust.U_ds`` and
+``gust.H`` are 0, ``gust.sigma`` the σ used (0 for the '1-cos' gust). H and L are not checked
+in this mode.
 
 The number of stations n is fixed when the FMU is built (build option ``n_stations``,
 default 8).

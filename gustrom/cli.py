@@ -9,6 +9,7 @@
                      [--pitch-deg DEG] [--t-end S] [--dt S] --out FILE.csv
     gustrom validate OUT [--fmus native|python] [--json] [--no-convergence]
     gustrom turbulence OUT [--direction vertical|lateral] [--fg F_G] [--json] [--plots DIR]
+                     [--time-domain [--seed N] [--duration S] [--step S] [--components N]]
     gustrom demo     [--out OUT] [--aircraft …] [--preset …]      (build + validate)
     gustrom --version
 
@@ -25,6 +26,7 @@ import json
 import sys
 import time
 import traceback
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
@@ -41,6 +43,7 @@ if TYPE_CHECKING:
     from gustrom.builder.pipeline.documents import BuildSummary, TurbulenceAnalysis, TurbulenceDocument
 
 EXIT_OK, EXIT_TOLERANCE, EXIT_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+TIME_DOMAIN_SETTLE = 60.0   #: s left out of the time-domain RMS (fade-in, still-air start): at most half the run
 
 
 class Parser(argparse.ArgumentParser):
@@ -302,19 +305,32 @@ def cmd_turbulence(args: argparse.Namespace) -> int:
     if plots is not None and Path(args.out).resolve() in (plots.resolve(), *plots.resolve().parents):
         raise InputError(f"--plots {plots} lies inside the build folder; `gustrom turbulence` never writes into a build")
     fg = None if args.fg is None else require_positive("--fg", args.fg)
+    for name in ("duration", "step"):
+        require_positive(f"--{name}", getattr(args, name))
+    if not -2**31 <= args.seed < 2**31:
+        raise InputError(f"--seed must be an Int32, got {args.seed}")
     doc, spectra = from_build(Path(args.out), args.direction, fg, CS25_FG)
     a = doc.analysis
+    run = None
+    if args.time_domain:
+        from gustrom.harness.turbulence_cosim import format_run, run_time_domain
+        run = run_time_domain(Path(args.out), args.direction, seed=args.seed, t_end=args.duration, h=args.step,
+                              settle=min(TIME_DOMAIN_SETTLE, args.duration / 2), n_components=args.components,
+                              fg=fg, progress=True)
     if plots:
         plots.mkdir(parents=True, exist_ok=True)
         label = ROM_LABELS.get(a.rom, a.rom)
         for r in a.rows:
             if r.excited and psd_figure_wanted(r.quantity):
                 plot_psd(spectra, a, r.quantity, plots, FOM_STYLE, label, ROM_STYLES.get(a.rom, {}))
-    if args.json:
+    if args.json and run is not None:
+        sys.stdout.write(json.dumps({"frequency_domain": json.loads(doc.to_json()),
+                                     "time_domain": {**asdict(run), "passed": run.passed}}, indent=1) + "\n")
+    elif args.json:
         sys.stdout.write(doc.to_json())
     else:
-        print("\n".join(turbulence_table(doc)))
-    return EXIT_OK if a.passed else EXIT_TOLERANCE
+        print("\n".join(turbulence_table(doc) + ([] if run is None else format_run(run))))
+    return EXIT_OK if a.passed and (run is None or run.passed) else EXIT_TOLERANCE
 
 
 def turbulence_table(doc: "TurbulenceDocument") -> list[str]:
@@ -418,6 +434,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fg", type=float, help="flight-profile alleviation factor F_g for U_σ (default: the build's)")
     p.add_argument("--json", action="store_true", help="print the analysis as a JSON document")
     p.add_argument("--plots", help="write a PSD figure per load (PNG) into this folder (not inside OUT)")
+    p.add_argument("--time-domain", action="store_true",
+                   help="also co-simulate the GustGenerator's von Karman turbulence through the CoupledGustROM "
+                        "(native FMUs, fmpy) and compare each load's RMS with A_bar U_sigma")
+    p.add_argument("--seed", type=int, default=1, help="seed of the turbulence realisation (Int32; default 1)")
+    p.add_argument("--duration", type=float, default=1200.0, help="co-simulated time, s (default 1200)")
+    p.add_argument("--step", type=float, default=0.005, help="communication step, s (default 0.005)")
+    p.add_argument("--components", type=int, default=256, choices=range(2, 4097), metavar="N",
+                   help="cosines of the turbulence, 2..4096 (default 256)")
     p.set_defaults(func=cmd_turbulence)
     p = sub.add_parser("demo", help="build the (default) aircraft and validate its FMUs: the main job")
     _aircraft_args(p)

@@ -61,6 +61,7 @@ from fmpy.fmi2 import FMU2Slave
 from gustrom.builder.export.system_structure import Connection, fmu_ports
 
 SCHEMES = ("gauss-seidel", "jacobi", "jacobi-no-refresh")
+PROGRESS_STEPS = 1000      #: Master.run reports progress every this many steps
 
 _KEEP_ALIVE: list = []          # callback structures of every instance (see the module docstring)
 _MESSAGES: dict[str, list[tuple[int, str]]] = {}   # instance name -> (status, message)
@@ -311,8 +312,10 @@ class Master:
             dst.call("setReal", dst.instance.setReal, dst_refs, src.get_reals(src_refs))
 
     def run(self, start_values: Mapping[str, Mapping[str, float]], t_end: float, h: float,
-            record: Sequence[tuple[str, str]], t0: float = 0.0) -> Result:
-        """Initialise every slave, co-simulate [t0, t_end] with step h, record ``record`` at every point."""
+            record: Sequence[tuple[str, str]], t0: float = 0.0,
+            progress: Callable[[int], object] | None = None) -> Result:
+        """Initialise every slave, co-simulate [t0, t_end] with step h, record ``record`` at every point;
+        ``progress(k)`` (e.g. a tqdm bar's update) after every k steps."""
         n = step_count(t0, t_end, h)
         for name in self.order:
             self.slaves[name].initialise(start_values.get(name, {}), t0)
@@ -334,6 +337,8 @@ class Master:
                 self.copy_once()
             if i == n:
                 break
+            if progress is not None and i % PROGRESS_STEPS == 0:
+                progress(min(PROGRESS_STEPS, n - i))
             t = t0 + i * h
             if self.scheme == "gauss-seidel":
                 for k, name in enumerate(self.order):

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import fmpy
 import numpy as np
+from tqdm import tqdm
 
 from gustrom.builder.export.fmu_sets import FOLDERS
 from gustrom.builder.export.system_structure import connect_by_name
@@ -37,9 +38,9 @@ from gustrom.core.linear_model import LinearModel
 from gustrom.core.load_spectra import spectral_moments
 from gustrom.core.signals import COUPLED_ROM_VARIABLES
 from gustrom.core.turbulence import von_karman_psd
-from gustrom.core.turbulence_signal import components
+from gustrom.core.turbulence_signal import TurbulenceComponents, components
 
-from .cosim import Master, Slave, start_values
+from .cosim import Master, Slave, start_values, step_count
 
 REPRESENTATION_TOL = 0.01      #: a realisation's line sum against Ā σ (stratified sampling), relative
 SIGMAS = 3.0                   #: standard errors of the RMS estimate allowed
@@ -59,6 +60,7 @@ class TimeDomainRow:
     bandwidth_hz: float          # statistical bandwidth B of the load's PSD
     rel_error: float             # |rms − Ā σ| / (Ā σ)
     tolerance: float             # 3 / (2 √(B T)) + REPRESENTATION_TOL
+    deviation: float             # max |record − stationary response| / realisation, over the RMS window
 
     @property
     def passed(self) -> bool:
@@ -92,6 +94,19 @@ def statistical_bandwidth(omega: np.ndarray, h_abs: np.ndarray, speed: float) ->
     return float(m0**2 / (2.0 * math.pi * m0_square))
 
 
+def stationary_response(h_lines: np.ndarray, c: TurbulenceComponents, tau: np.ndarray, chunk: int = 8192) -> np.ndarray:
+    """y(t) = Re Σ_k H(ω_k) a_k e^{i(ω_k τ + φ_k)} (n_t, loads): the loads once the start's transient has decayed.
+
+    ``h_lines`` (N, loads) the transfer functions at the cosines' frequencies (per unit gust at
+    x = 0, the stations at e^{iωx_i/U}); ``tau`` the time since the field's front passed x = 0.
+    """
+    out = np.empty((tau.size, h_lines.shape[1]))
+    weights = h_lines * c.amplitude[:, None]
+    for i in range(0, tau.size, chunk):
+        out[i:i + chunk] = (np.exp(1j * (np.multiply.outer(tau[i:i + chunk], c.omega) + c.phase)) @ weights).real
+    return out
+
+
 def rms_tolerance(bandwidth_hz: float, duration: float) -> float:
     """3 ε + :data:`REPRESENTATION_TOL`, ε = 1/(2√(B T)) the relative standard error of an RMS estimate."""
     return SIGMAS / (2.0 * math.sqrt(bandwidth_hz * duration)) + REPRESENTATION_TOL
@@ -99,11 +114,11 @@ def rms_tolerance(bandwidth_hz: float, duration: float) -> float:
 
 def run_time_domain(out: Path, direction: str = "vertical", *, seed: int = 1, t_end: float = 1200.0,
                     h: float = 0.005, settle: float = 60.0, n_components: int = 256, fmus: str = "native",
-                    fg: float | None = None) -> TimeDomainRun:
+                    fg: float | None = None, progress: bool = False) -> TimeDomainRun:
     """Co-simulate the build ``out`` in von Kármán turbulence and compare each load's RMS with Ā σ (module docstring).
 
     InputError if the build has no turbulence analysis of ``direction``, its ROM no such gust
-    inputs, its GustGenerator no turbulence mode, or settle ≥ t_end.
+    inputs, its GustGenerator no turbulence mode, or settle ≥ t_end. ``progress``: a tqdm bar.
     """
     from gustrom.builder.pipeline.build import CS25_FG
     out = Path(out)
@@ -125,23 +140,28 @@ def run_time_domain(out: Path, direction: str = "vertical", *, seed: int = 1, t_
                   "omega_max": a.omega_max_rad_s, "components": n_components, "t_start": 0.0}
     record = [("CoupledGustROM", outputs[r.quantity]) for r in loads]
     slaves = {n: Slave(n, p) for n, p in fmu.items()}
-    with Master(slaves, connect_by_name(slaves), list(fmu), "jacobi") as master:
-        result = master.run({"GustGenerator": gust_start}, t_end, h, record)
+    with Master(slaves, connect_by_name(slaves), list(fmu), "jacobi") as master, \
+            tqdm(total=step_count(0.0, t_end, h), desc=f"turbulence co-simulation ({direction})", unit="step",
+                 disable=not progress, leave=False) as bar:
+        result = master.run({"GustGenerator": gust_start}, t_end, h, record, progress=bar.update)
     generator = start_values(fmu["GustGenerator"])
     cosines = components(seed, a.u_sigma_m_s, a.speed_m_s, generator["omega_min"], a.omega_max_rad_s, n_components,
                          generator["turbulence_scale"])
     columns = [model.output_names.index(r.quantity) for r in loads]
-    h_lines = np.abs(rom_gust_transfer(model, direction, cosines.omega, a.speed_m_s)[:, columns])
-    realisation = np.sqrt(((h_lines * cosines.amplitude[:, None]) ** 2).sum(axis=0) / 2.0)
+    h_lines = rom_gust_transfer(model, direction, cosines.omega, a.speed_m_s)[:, columns]
+    realisation = np.sqrt(((np.abs(h_lines) * cosines.amplitude[:, None]) ** 2).sum(axis=0) / 2.0)
     keep = result.time >= settle
+    stationary = stationary_response(h_lines, cosines, result.time[keep] - gust_start["t_start"]
+                                     - float(model.extras["station_x"][0]) / a.speed_m_s)
     duration = float(result.time[-1] - settle)
     rows = []
     for k, r in enumerate(loads):
         rms = float(np.sqrt(np.mean(result[record[k]][keep] ** 2)))
         target = r.A_bar_rom * a.u_sigma_m_s
         b = statistical_bandwidth(spectra.omega, spectra.rom[r.quantity], a.speed_m_s)
+        deviation = float(np.max(np.abs(result[record[k]][keep] - stationary[:, k])) / realisation[k])
         rows.append(TimeDomainRow(r.quantity, r.unit, rms, float(realisation[k]), target, b,
-                                  abs(rms - target) / target, rms_tolerance(b, duration)))
+                                  abs(rms - target) / target, rms_tolerance(b, duration), deviation))
     return TimeDomainRun(direction, seed, a.u_sigma_m_s, t_end, h, settle, n_components, a.omega_max_rad_s, rows,
                          result.wall_s)
 
@@ -157,10 +177,11 @@ def format_run(run: TimeDomainRun) -> list[str]:
              f"{run.n_components} cosines to {run.omega_max:.4g} rad/s; CoupledGustROM co-simulated {run.t_end:g} s "
              f"at h = {run.h:g} s (RMS over t >= {run.settle:g} s; {run.wall_s:.1f} s wall)",
              f"{'load':<22} {'unit':<10} {'RMS':>12} {'realisation':>12} {'A_bar sigma':>12} {'B [Hz]':>7} "
-             f"{'error':>7} {'tol':>7}"]
+             f"{'error':>7} {'tol':>7} {'pointwise':>9}"]
     for r in run.rows:
         lines.append(f"{r.quantity:<22} {r.unit:<10} {r.rms:12.5g} {r.realisation:12.5g} {r.a_bar_sigma:12.5g} "
-                     f"{r.bandwidth_hz:7.3g} {100 * r.rel_error:6.2f}% {100 * r.tolerance:6.2f}%"
+                     f"{r.bandwidth_hz:7.3g} {100 * r.rel_error:6.2f}% {100 * r.tolerance:6.2f}% "
+                     f"{100 * r.deviation:8.2f}%"
                      f"{'' if r.passed else '  FAIL'}")
     lines.append("all loads within tolerance" if run.passed else "some loads outside tolerance")
     return lines

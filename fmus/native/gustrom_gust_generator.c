@@ -11,14 +11,19 @@
  *   R1 = MLW / MTOW,  R2 = MZFW / MTOW.
  *
  * Outputs: gust.U_ds, gust.H, and per station gust.w = -U, gust.w_dot (direction 1, vertical) or
- * gust.v = +U, gust.v_dot (direction 2, lateral); the other pair 0. They are a function of the
- * parameters and the time only, evaluated at the start time and at the end of every step.
+ * gust.v = +U, gust.v_dot (direction 2, lateral); the other pair 0; gust.sigma = 0. They are a
+ * function of the parameters and the time only, evaluated at the start time and at the end of
+ * every step.
+ *
+ * shape = 2: von Karman turbulence instead (gustrom_turbulence.c): station i sees
+ * r(tau_i) u(tau_i), tau_i = t - t_start - (x_1 - x_i) / U_inf, in gust.w (direction 1) or gust.v;
+ * gust.U_ds = gust.H = 0 and gust.sigma = sigma, or U_sigma = U_sigma_ref(altitude) F_g for sigma = 0.
  *
  * Besides the checks of the Python slave, every gust arrival time t_i must lie within
  * |t_i| <= GR_T_MAX: beyond it a double resolves time more coarsely than 1e-10 s and the gust's
  * position is no longer physical (e.g. t_start = -1e308 would never arrive).
  *
- * Payload: gustrom_values.h (n_stations >= 1, the start values of the 13 + n parameters).
+ * Payload: gustrom_values.h (n_stations >= 1, the start values of the 21 + n parameters).
  */
 #include <math.h>
 #include <string.h>
