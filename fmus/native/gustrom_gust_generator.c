@@ -194,7 +194,8 @@ static int prepare_turbulence(Gust *g, GrMsg *msg)
         g->sigma = p[SIGMA];
     } else {                     /* U_sigma = U_sigma_ref F_g */
         fg = p[FG];
-        if ((fg <= 0.0 && !alleviation_factor(p, &fg, msg)) || !reference_turbulence_intensity(p[ALTITUDE], &u_ref, msg))
+        if ((fg <= 0.0 && !alleviation_factor(p, &fg, msg))
+            || !reference_turbulence_intensity(p[ALTITUDE], &u_ref, msg))
             return 0;
         g->sigma = u_ref * fg;
     }

@@ -18,7 +18,8 @@ from .atmosphere import G0
 from .signals import Signal, added_mass_unit
 
 __all__ = ["BlockVariable", "GUST_GENERATOR_STATIONS", "FLIGHT_DYNAMICS_DEFAULTS", "default_station_positions",
-           "trim_force", "gust_generator_variables", "turbulence_parameters", "flight_dynamics_variables", "with_start_values"]
+           "trim_force", "gust_generator_variables", "turbulence_parameters", "flight_dynamics_variables",
+           "with_start_values"]
 
 #: The GustGenerator's default number of gust stations.
 GUST_GENERATOR_STATIONS = 8
