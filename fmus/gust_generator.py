@@ -162,7 +162,7 @@ class GustGenerator(rt.GustromSlave):
                       description="RMS gust velocity of the turbulence used (TAS; 0 for the '1-cos' gust)")
         self.finish_registration()
         self.h_start = self.values["H"]  # after build-time start values: "H not set" reference
-        self.cosines: tuple[tuple, turbulence_signal.TurbulenceComponents] | None = None
+        self.field: tuple[tuple, turbulence_signal.FrozenField] | None = None
 
     # ----------------------------------------------------------------------------------------
     def design_velocity(self, gradient: float) -> float:
@@ -237,7 +237,7 @@ class GustGenerator(rt.GustromSlave):
             raise rt.ParameterError(f"{exc} (give an explicit 'sigma' instead)") from None
 
     def check_turbulence(self) -> None:
-        """Check the turbulence parameters and set σ and the cosines (kept while the parameters stay)."""
+        """Check the turbulence parameters and set σ and the frozen field (kept while the parameters stay)."""
         v = self.values
         self.sigma = self.turbulence_intensity()
         if v["turbulence_scale"] <= 0.0:
@@ -252,8 +252,10 @@ class GustGenerator(rt.GustromSlave):
             raise rt.ParameterError(f"'fade' must be >= 0, got {v['fade']!r} s")
         key = (v["seed"], self.sigma, v["airspeed"], v["omega_min"], v["omega_max"], v["components"],
                v["turbulence_scale"])
-        if self.cosines is None or self.cosines[0] != key:
-            self.cosines = key, turbulence_signal.components(*key)
+        x = [v[name] for name in self.station_names]
+        delay = [(x[0] - xi) / v["airspeed"] for xi in x]
+        if self.field is None or self.field[0] != (key, delay):
+            self.field = (key, delay), turbulence_signal.frozen_field(turbulence_signal.components(*key), delay)
 
     def start(self) -> None:
         self.evaluate(self.time)
@@ -286,11 +288,9 @@ class GustGenerator(rt.GustromSlave):
                 v[self.v_names[i]], v[self.v_dot_names[i]] = u, du
 
     def evaluate_turbulence(self, t: float) -> None:
-        """The frozen turbulence at time ``t``: station i at τ_i = t - t_start - (x_1 - x_i) / U_inf."""
+        """The frozen turbulence at time ``t``: station i at τ_i = t - t_start - d_i, d_i = (x_1 - x_i) / U_inf."""
         v = self.values
-        x = [v[name] for name in self.station_names]
-        tau = [(t - v["t_start"]) - (x[0] - xi) / v["airspeed"] for xi in x]
-        w, w_dot = turbulence_signal.station_signal(self.cosines[1], tau, v["fade"])
+        w, w_dot = turbulence_signal.field_signals(self.field[1], t - v["t_start"], v["fade"])
         v["gust.U_ds"], v["gust.H"], v["gust.sigma"] = 0.0, 0.0, self.sigma
         vertical = v["direction"] == 1
         for i in range(self.n):

@@ -100,3 +100,18 @@ def test_the_rate_is_the_derivative_and_the_fade_in_is_smooth() -> None:
     np.testing.assert_array_equal(w[tau >= fade], full[tau >= fade])
     r, _ = ts.fade_in(np.array([0.0, 0.75, 1.5]), fade)
     np.testing.assert_allclose(r, [0.0, 0.5, 1.0], atol=1e-15)
+
+
+def test_the_frozen_field_is_the_direct_sum_at_the_delayed_times() -> None:
+    """field_signals (one cosine and sine per component, angle-difference factors per station) against
+    station_signal at τ_i = τ − d_i: equal to 1e-12 of the signal's scale, at every station, through the fade-in."""
+    c = ts.components(11, 3.0, SPEED, 0.01, 145.0, 256)
+    delay = np.array([0.0, 0.02, 0.11, 0.197])
+    field = ts.frozen_field(c, delay)
+    scale = math.sqrt(2.0 * c.variance) * c.omega.max()
+    for tau in (0.05, 0.3, 1.9, 47.123, 3600.0):
+        w, w_dot = ts.field_signals(field, tau, 2.0)
+        direct = [ts.station_signal(c, np.array([tau - d]), 2.0) for d in delay]
+        np.testing.assert_allclose(w, [d[0][0] for d in direct], rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(w_dot, [d[1][0] for d in direct], rtol=0, atol=1e-12 * scale)
+    assert ts.field_signals(field, 0.05, 2.0)[0][2] == 0.0                        # station 3 not reached yet

@@ -26,6 +26,7 @@
  * Payload: gustrom_values.h (n_stations >= 1, the start values of the 21 + n parameters).
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "gustrom_turbulence.h"
@@ -80,6 +81,9 @@ typedef struct {
     double t_out;                /* time of the outputs in v */
     double sigma;                /* RMS turbulence velocity of the parameters (prepare, turbulence) */
     GrTurbulence turbulence;     /* its cosines (prepare, turbulence) */
+    double delay[MAX_STATIONS];  /* d_i = (x_1 - x_i) / U_inf (prepare, turbulence) */
+    double *table;               /* gr_turbulence_delays's table (owned), table_size doubles */
+    size_t table_size;
 } Gust;
 
 /* ------------------------------------------------------------------------------------------ */
@@ -181,7 +185,30 @@ static int gust_gradient(const Gust *g, double *h, GrMsg *msg)
     return 1;
 }
 
-/* Check the turbulence parameters and derive sigma and the cosines; 0 with msg. */
+/* The station delays and the table of the frozen field (allocated when it grows); 0 with msg. */
+static int frozen_field(Gust *g, GrMsg *msg)
+{
+    const double *x = g->v.value + STATION;
+    const uint32_t n = g->v.n_stations;
+    const size_t size = gr_turbulence_table_size(&g->turbulence, n);
+    uint32_t i;
+    for (i = 0; i < n; i++)
+        g->delay[i] = (x[0] - x[i]) / g->v.value[AIRSPEED];
+    if (size > g->table_size) {
+        free(g->table);
+        g->table_size = 0;
+        g->table = (double *)malloc(size * sizeof(double));
+        if (g->table == NULL) {
+            gr_msg(msg, "out of memory for the turbulence table of %lu doubles", (unsigned long)size);
+            return 0;
+        }
+        g->table_size = size;
+    }
+    gr_turbulence_delays(&g->turbulence, g->delay, n, g->table);
+    return 1;
+}
+
+/* Check the turbulence parameters and derive sigma, the cosines and the frozen field; 0 with msg. */
 static int prepare_turbulence(Gust *g, GrMsg *msg)
 {
     const double *p = g->v.value;
@@ -218,7 +245,7 @@ static int prepare_turbulence(Gust *g, GrMsg *msg)
     }
     gr_turbulence_components(&g->turbulence, (int32_t)p[SEED], g->sigma, p[AIRSPEED], p[OMEGA_MIN], p[OMEGA_MAX],
                              (uint32_t)p[COMPONENTS], p[TURBULENCE_SCALE]);
-    return 1;
+    return frozen_field(g, msg);
 }
 
 /* Check the parameters (in the order of the Python slave) and derive H and U_ds, or sigma and the
@@ -284,24 +311,21 @@ static int prepare(Gust *g, GrMsg *msg)
 /* outputs                                                                                     */
 /* ------------------------------------------------------------------------------------------ */
 /* The turbulence's outputs at time t (gust.U_ds = gust.H = 0, gust.sigma = sigma): station i at
- * tau_i = t - t_start - (x_1 - x_i) / U_inf. */
+ * tau_i = t - t_start - d_i, d_i = (x_1 - x_i) / U_inf. */
 static void evaluate_turbulence(const Gust *g, double t, double *out)
 {
-    const double *p = g->v.value, *x = p + STATION;
+    const double *p = g->v.value;
     const uint32_t n = g->v.n_stations;
     const int vertical = p[DIRECTION] == 1.0;
     double *w = out + 2, *w_dot = w + n, *v = w_dot + n, *v_dot = v + n;
-    uint32_t i;
     out[0] = out[1] = 0.0;
     out[2 + 4 * n] = g->sigma;
-    for (i = 0; i < n; i++) {
-        const double tau = (t - p[T_START]) - (x[0] - x[i]) / p[AIRSPEED];
-        double u, du;
-        gr_turbulence_station(&g->turbulence, tau, p[FADE], &u, &du);
-        w[i] = vertical ? u : 0.0;
-        w_dot[i] = vertical ? du : 0.0;
-        v[i] = vertical ? 0.0 : u;
-        v_dot[i] = vertical ? 0.0 : du;
+    if (vertical) {
+        gr_turbulence_field(&g->turbulence, g->table, g->delay, n, t - p[T_START], p[FADE], w, w_dot);
+        memset(v, 0, 2 * n * sizeof(double));
+    } else {
+        gr_turbulence_field(&g->turbulence, g->table, g->delay, n, t - p[T_START], p[FADE], v, v_dot);
+        memset(w, 0, 2 * n * sizeof(double));
     }
 }
 
@@ -405,6 +429,13 @@ static GrStatus step(void *model, double t, double h, GrMsg *msg)
     return GR_OK;
 }
 
-const GrBlock gr_gust_generator_block = {GR_BLOCK_GUST_GENERATOR, "GustGenerator", create, gr_values_destroy,
+static void destroy(void *model)
+{
+    if (model != NULL)
+        free(((Gust *)model)->table);
+    gr_values_destroy(model);
+}
+
+const GrBlock gr_gust_generator_block = {GR_BLOCK_GUST_GENERATOR, "GustGenerator", create, destroy,
                                          gr_values_variables, gr_values_reset, gr_values_set, get, start, step,
                                          gr_values_state_size, gr_values_save, gr_values_load};

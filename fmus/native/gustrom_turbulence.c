@@ -49,26 +49,60 @@ void gr_turbulence_components(GrTurbulence *c, int32_t seed, double sigma, doubl
     }
 }
 
-void gr_turbulence_station(const GrTurbulence *c, double tau, double fade, double *w, double *w_dot)
+/* r and dr/dtau of the raised-cosine fade-in over `fade` seconds (a step for fade = 0). */
+static void fade_in(double tau, double fade, double *r, double *dr)
 {
-    double u = 0.0, du = 0.0, r, dr = 0.0;
-    uint32_t k;
-    for (k = 0; k < c->n; k++) {
-        const double arg = c->omega[k] * tau + c->phase[k];
-        u += c->amplitude[k] * cos(arg);
-        du -= c->amplitude[k] * c->omega[k] * sin(arg);
-    }
+    *dr = 0.0;
     if (fade == 0.0) {
-        r = tau >= 0.0 ? 1.0 : 0.0;
+        *r = tau >= 0.0 ? 1.0 : 0.0;
     } else if (tau >= fade) {
-        r = 1.0;
+        *r = 1.0;
     } else if (tau >= 0.0) {
         const double arg = GR_PI * tau / fade;
-        r = 0.5 * (1.0 - cos(arg));
-        dr = 0.5 * GR_PI / fade * sin(arg);
+        *r = 0.5 * (1.0 - cos(arg));
+        *dr = 0.5 * GR_PI / fade * sin(arg);
     } else {
-        r = 0.0;
+        *r = 0.0;
     }
-    *w = r * u;
-    *w_dot = r * du + dr * u;
+}
+
+size_t gr_turbulence_table_size(const GrTurbulence *c, uint32_t n_delay)
+{
+    return 2u * (size_t)c->n * ((size_t)n_delay + 1u);
+}
+
+void gr_turbulence_delays(const GrTurbulence *c, const double *delay, uint32_t n_delay, double *table)
+{
+    uint32_t i, k;
+    for (i = 0; i < n_delay; i++) {
+        double *cos_d = table + 2u * (size_t)c->n * i, *sin_d = cos_d + c->n;
+        for (k = 0; k < c->n; k++) {
+            const double arg = c->omega[k] * delay[i];
+            cos_d[k] = cos(arg);
+            sin_d[k] = sin(arg);
+        }
+    }
+}
+
+void gr_turbulence_field(const GrTurbulence *c, double *table, const double *delay, uint32_t n_delay, double tau,
+                         double fade, double *w, double *w_dot)
+{
+    double *ct = table + 2u * (size_t)c->n * n_delay, *st = ct + c->n;
+    uint32_t i, k;
+    for (k = 0; k < c->n; k++) {
+        const double theta = c->omega[k] * tau + c->phase[k];
+        ct[k] = cos(theta);
+        st[k] = sin(theta);
+    }
+    for (i = 0; i < n_delay; i++) {
+        const double *cos_d = table + 2u * (size_t)c->n * i, *sin_d = cos_d + c->n;
+        double u = 0.0, du = 0.0, r, dr;
+        for (k = 0; k < c->n; k++) {
+            u += c->amplitude[k] * (cos_d[k] * ct[k] + sin_d[k] * st[k]);
+            du -= c->amplitude[k] * c->omega[k] * (st[k] * cos_d[k] - ct[k] * sin_d[k]);
+        }
+        fade_in(tau - delay[i], fade, &r, &dr);
+        w[i] = r * u;
+        w_dot[i] = r * du + dr * u;
+    }
 }

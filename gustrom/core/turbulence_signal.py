@@ -20,7 +20,9 @@ The C core (fmus/native/gustrom_turbulence.c) repeats this operation for operati
 Frozen turbulence with an onset: the field's front reaches station i at t_i = t_start + (x_1 − x_i)/U
 and the station sees w_i(t) = r(τ_i) u(τ_i), τ_i = t − t_i, with the raised-cosine fade-in
 r(τ) = ½ (1 − cos(π τ / T_f)) for 0 ≤ τ < T_f, 1 after and 0 before (T_f = ``fade``): every
-station sees station 1's signal delayed by (x_1 − x_i)/U, exactly.
+station sees station 1's signal delayed by d_i = (x_1 − x_i)/U. The FMUs evaluate all stations with
+one cosine and sine per component and step and the tabulated cos ω_k d_i, sin ω_k d_i
+(:func:`field_signals`; :func:`station_signal` is the direct sum).
 """
 from __future__ import annotations
 
@@ -32,7 +34,7 @@ import numpy as np
 from .turbulence import TURBULENCE_SCALE, von_karman_psd
 
 __all__ = ["MAX_COMPONENTS", "splitmix64_doubles", "bin_edges", "TurbulenceComponents", "components",
-           "fade_in", "station_signal", "tail_fraction"]
+           "fade_in", "station_signal", "FrozenField", "frozen_field", "field_signals", "tail_fraction"]
 
 MAX_COMPONENTS = 4096          #: the largest number of cosines (gustrom_turbulence.c has room for these)
 _MASK = (1 << 64) - 1
@@ -113,6 +115,37 @@ def station_signal(c: TurbulenceComponents, tau: np.ndarray, fade: float) -> tup
     u = np.cos(arg) @ c.amplitude
     du = -(np.sin(arg) @ (c.amplitude * c.omega))
     r, dr = fade_in(tau, fade)
+    return r * u, r * du + dr * u
+
+
+@dataclass(frozen=True)
+class FrozenField:
+    """The cosines at n stations that see station 1's signal ``delay`` (n,) seconds later, with the
+    factors cos ω_k d_i, sin ω_k d_i of the angle-difference formulas tabulated (n, N)."""
+
+    c: TurbulenceComponents
+    delay: np.ndarray
+    cos_delay: np.ndarray
+    sin_delay: np.ndarray
+
+
+def frozen_field(c: TurbulenceComponents, delay: np.ndarray) -> FrozenField:
+    """The :class:`FrozenField` of ``c`` at stations delayed by ``delay`` (s, station 1 first with 0)."""
+    delay = np.asarray(delay, float)
+    arg = np.multiply.outer(delay, c.omega)
+    return FrozenField(c, delay, np.cos(arg), np.sin(arg))
+
+
+def field_signals(f: FrozenField, tau: float, fade: float) -> tuple[np.ndarray, np.ndarray]:
+    """(w, ẇ) (n,) at every station, ``tau`` seconds after the front reached station 1: :func:`station_signal`
+    at τ_i = τ − d_i, with one cosine and sine per component, cos(θ − ω d) = cos θ cos ω d + sin θ sin ω d
+    and sin(θ − ω d) = sin θ cos ω d − cos θ sin ω d (θ = ω τ + φ)."""
+    c = f.c
+    theta = c.omega * tau + c.phase
+    ct, st = np.cos(theta), np.sin(theta)
+    u = (f.cos_delay * ct + f.sin_delay * st) @ c.amplitude
+    du = -((st * f.cos_delay - ct * f.sin_delay) @ (c.amplitude * c.omega))
+    r, dr = fade_in(tau - f.delay, fade)
     return r * u, r * du + dr * u
 
 
