@@ -113,3 +113,22 @@ def test_a_failed_instantiation_in_the_host_is_null_not_a_crash(roms, host, tmp_
     assert result.returncode == 0, result.stderr
     assert ["inst 0 null", "inst 1 null", "inst 2 ok"] == [x for x in result.stdout.splitlines() if x.startswith("inst")]
     assert "container version 0" in result.stdout and "no such file or directory" in result.stdout
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_turbulence_gust_generator_cycles_under_valgrind(host, tmp_path) -> None:
+    """The GustGenerator in turbulence mode owns a table of the frozen field (malloc'd when it is prepared): 20
+    instantiate/step/FMU-state/reset/free cycles without a memory error or leak, reset equal bit for bit."""
+    block = NativeValueBlock("gust_generator", tmp_path, {"shape": 2, "t_start": 0.0, "components": 300}, 5,
+                             python=False)
+    lines = [f"lib turbulence {_library(block)}",
+             f"cycles turbulence 20 {block.fmi[2].md.guid} {(block.fmi[2].unz / 'resources').as_uri()} "
+             f"{_vrs(block, block.inputs)} {_vrs(block, block.outputs)}"]
+    result = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", str(host)],
+                            input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in result.stderr
+    assert "definitely lost" not in result.stderr or "definitely lost: 0 bytes" in result.stderr
+    out = result.stdout.splitlines()
+    assert out.count("cycles 20 done") == 1 and [x for x in out if x.startswith(("cycle ", "status"))] == []
+    block.close_all()
