@@ -333,6 +333,15 @@ def cmd_turbulence(args: argparse.Namespace) -> int:
     return EXIT_OK if a.passed and (run is None or run.passed) else EXIT_TOLERANCE
 
 
+def _components(text: str) -> int:
+    """--components: an integer in 2 .. MAX_COMPONENTS."""
+    from gustrom.core.turbulence_signal import MAX_COMPONENTS
+    n = int(text)
+    if not 2 <= n <= MAX_COMPONENTS:
+        raise argparse.ArgumentTypeError(f"must be in 2..{MAX_COMPONENTS}, got {n}")
+    return n
+
+
 def turbulence_table(doc: "TurbulenceDocument") -> list[str]:
     """The text of `gustrom turbulence`: the conditions, then one row per load."""
     a = doc.analysis
@@ -440,7 +449,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1, help="seed of the turbulence realisation (Int32; default 1)")
     p.add_argument("--duration", type=float, default=1200.0, help="co-simulated time, s (default 1200)")
     p.add_argument("--step", type=float, default=0.005, help="communication step, s (default 0.005)")
-    p.add_argument("--components", type=int, default=256, choices=range(2, 4097), metavar="N",
+    p.add_argument("--components", type=_components, default=256, metavar="N",
                    help="cosines of the turbulence, 2..4096 (default 256)")
     p.set_defaults(func=cmd_turbulence)
     p = sub.add_parser("demo", help="build the (default) aircraft and validate its FMUs: the main job")

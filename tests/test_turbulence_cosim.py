@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gustrom.cli import main
 from gustrom.core.errors import InputError
 from gustrom.harness import turbulence_cosim as tc
 
@@ -50,3 +51,10 @@ def test_bad_time_domain_requests_name_the_problem(coarse_build) -> None:
         tc.run_time_domain(out, settle=100.0, t_end=50.0)
     with pytest.raises(InputError, match="lateral"):
         tc.run_time_domain(out, "lateral", t_end=1.0, settle=0.0)
+
+
+def test_bad_time_domain_options_exit_2_before_any_work(tmp_path, capsys) -> None:
+    for args, text in ((["--seed", str(2**31)], "--seed must be an Int32"), (["--duration", "-5"], "--duration"),
+                       (["--step", "0"], "--step"), (["--components", "1"], "--components: must be in 2..4096")):
+        assert main(["turbulence", str(tmp_path), "--time-domain", *args]) == 2
+        assert text in capsys.readouterr().err
