@@ -93,7 +93,7 @@ def default_station_positions(n: int) -> list[float]:
 
 
 class GustGenerator(rt.GustromSlave):
-    """FMI 2.0 co-simulation slave producing the '1-cos' gust velocities at n gust stations."""
+    """FMI 2.0 co-simulation slave producing the '1-cos' gust or von Kármán turbulence at n gust stations."""
 
     author = "gustrom"
     description = ("CS-25.341(a) '1-cos' discrete gust or CS-25.341(b) von Karman turbulence at the ROM gust stations "

@@ -325,7 +325,9 @@ def cmd_turbulence(args: argparse.Namespace) -> int:
                 plot_psd(spectra, a, r.quantity, plots, FOM_STYLE, label, ROM_STYLES.get(a.rom, {}))
     if args.json and run is not None:
         sys.stdout.write(json.dumps({"frequency_domain": json.loads(doc.to_json()),
-                                     "time_domain": {**asdict(run), "passed": run.passed}}, indent=1) + "\n")
+                                     "time_domain": {**asdict(run), "passed": run.passed,
+                                                     "rows": [{**asdict(r), "passed": r.passed} for r in run.rows]}},
+                                    indent=1) + "\n")
     elif args.json:
         sys.stdout.write(doc.to_json())
     else:

@@ -40,7 +40,7 @@ from gustrom.core.signals import COUPLED_ROM_VARIABLES
 from gustrom.core.turbulence import von_karman_psd
 from gustrom.core.turbulence_signal import TurbulenceComponents, components
 
-from .cosim import Master, Slave, start_values, step_count
+from .cosim import Master, Result, Slave, start_values, step_count
 
 REPRESENTATION_TOL = 0.01      #: a realisation's line sum against Ā σ (stratified sampling), relative
 SIGMAS = 3.0                   #: standard errors of the RMS estimate allowed
@@ -136,14 +136,12 @@ def run_time_domain(out: Path, direction: str = "vertical", *, seed: int = 1, t_
     loads = [r for r in a.rows if r.excited and outputs[r.quantity] in ports]
     if not loads:
         raise InputError(f"{fmu['CoupledGustROM']} publishes none of the loads of the {direction} analysis")
-    gust_start = {"shape": 2, "seed": seed, "sigma": a.u_sigma_m_s, "direction": DIRECTION_CODE[direction],
-                  "omega_max": a.omega_max_rad_s, "components": n_components, "t_start": 0.0}
+    gust_start = {"shape": 2, "seed": seed, "sigma": a.u_sigma_m_s, "airspeed": a.speed_m_s,
+                  "direction": DIRECTION_CODE[direction], "omega_max": a.omega_max_rad_s, "components": n_components,
+                  "t_start": 0.0}
     record = [("CoupledGustROM", outputs[r.quantity]) for r in loads]
-    slaves = {n: Slave(n, p) for n, p in fmu.items()}
-    with Master(slaves, connect_by_name(slaves), list(fmu), "jacobi") as master, \
-            tqdm(total=step_count(0.0, t_end, h), desc=f"turbulence co-simulation ({direction})", unit="step",
-                 disable=not progress, leave=False) as bar:
-        result = master.run({"GustGenerator": gust_start}, t_end, h, record, progress=bar.update)
+    result = co_simulate(fmu, gust_start, record, t_end, h, f"turbulence co-simulation ({direction})" if progress
+                         else None)
     generator = start_values(fmu["GustGenerator"])
     cosines = components(seed, a.u_sigma_m_s, a.speed_m_s, generator["omega_min"], a.omega_max_rad_s, n_components,
                          generator["turbulence_scale"])
@@ -164,6 +162,16 @@ def run_time_domain(out: Path, direction: str = "vertical", *, seed: int = 1, t_
                                   abs(rms - target) / target, rms_tolerance(b, duration), deviation))
     return TimeDomainRun(direction, seed, a.u_sigma_m_s, t_end, h, settle, n_components, a.omega_max_rad_s, rows,
                          result.wall_s)
+
+
+def co_simulate(fmu: dict[str, Path], gust_start: dict[str, float], record: list[tuple[str, str]], t_end: float,
+                h: float, progress: str | None) -> Result:
+    """GustGenerator → CoupledGustROM under the fmpy master (Jacobi) over [0, t_end]; a tqdm bar named ``progress``."""
+    slaves = {n: Slave(n, p) for n, p in fmu.items()}
+    with Master(slaves, connect_by_name(slaves), list(fmu), "jacobi") as master, \
+            tqdm(total=step_count(0.0, t_end, h), desc=progress, unit="step", disable=progress is None,
+                 leave=False) as bar:
+        return master.run({"GustGenerator": gust_start}, t_end, h, record, progress=bar.update)
 
 
 def _outputs(fmu: Path) -> set[str]:
