@@ -310,6 +310,33 @@ def test_huge_gust_parameters_give_finite_outputs_or_an_error(gust, version, sig
             gust.open.remove(drv)
 
 
+HUGE_TURBULENCE = ["sigma", "turbulence_scale", "omega_min", "omega_max", "fade", "airspeed", "t_start", "Fg",
+                   "station.x[4]"]
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_huge_turbulence_parameters_give_finite_outputs_or_an_error(gust, version, sign) -> None:
+    refused = 0
+    for name in HUGE_TURBULENCE:
+        drv = gust.driver(version)
+        enter(drv)
+        values = {"shape": 2, "t_start": 0.0, name: sign * 1e308}
+        drv.set(list(values), list(values.values()))
+        if finite_or_refused(drv, drv.fmu.exitInitializationMode) is None:
+            refused += 1
+        else:
+            for _ in range(20):
+                if finite_or_refused(drv, drv.get, gust.outputs) is None or \
+                        finite_or_refused(drv, drv.fmu.doStep, drv.t, H) is None:
+                    refused += 1
+                    break
+                drv.t += H
+        drv.fmu.freeInstance()
+        gust.open.remove(drv)
+    assert refused >= 5                                                # most of them cannot give finite outputs
+
+
 # ---------------------------------------------------------------------------------------------
 # (f) the runtime's rules hold for these blocks
 # ---------------------------------------------------------------------------------------------
