@@ -18,11 +18,12 @@ H, N = 0.01, 40
 @pytest.fixture(scope="module")
 def roms(native_roms, tmp_path_factory):
     """The native FMUs of the four blocks (ROMs of random models; a GustGenerator whose gust reaches its
-    stations within the run; FlightDynamics6DOF with its default aircraft)."""
+    stations within the run; FlightDynamics6DOF with its default aircraft and two massless monitoring stations)."""
     made: dict[str, NativeFmus] = dict(native_roms)
     made["gust_generator"] = NativeValueBlock("gust_generator", tmp_path_factory.mktemp("host_gust"),
                                               {"t_start": 0.05}, 3, python=False)
-    made["flight_dynamics"] = NativeValueBlock("flight_dynamics", tmp_path_factory.mktemp("host_flight"), python=False)
+    made["flight_dynamics"] = NativeValueBlock("flight_dynamics", tmp_path_factory.mktemp("host_flight"), python=False,
+                                               load_stations=(("wing_root", "local"), ("fin", "body")))
     yield made
     for r in (made["gust_generator"], made["flight_dynamics"]):
         r.close_all()
@@ -84,18 +85,23 @@ def test_instances_of_all_four_fmus_in_a_c_host_equal_the_fmpy_run(roms, host) -
     assert np.max(np.abs(gust)) > 1.0                                  # the gust arrived
 
 
+def _under_valgrind(host, lines: list[str]) -> list[str]:
+    """The host's output lines for the commands ``lines`` under valgrind, which found no error and no leak."""
+    result = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", str(host)],
+                            input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in result.stderr
+    assert "definitely lost" not in result.stderr or "definitely lost: 0 bytes" in result.stderr
+    return result.stdout.splitlines()
+
+
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 def test_100_instantiate_free_cycles_of_each_of_the_four_fmus_under_valgrind(roms, host) -> None:
     lines = [f"lib {kind} {_library(rom)}" for kind, rom in roms.items()]
     for kind, rom in roms.items():
         lines.append(f"cycles {kind} 100 {rom.fmi[2].md.guid} {(rom.fmi[2].unz / 'resources').as_uri()} "
                      f"{_vrs(rom, rom.inputs)} {_vrs(rom, rom.outputs)}")
-    result = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", str(host)],
-                            input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=900)
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert "ERROR SUMMARY: 0 errors" in result.stderr
-    assert "definitely lost" not in result.stderr or "definitely lost: 0 bytes" in result.stderr
-    out = result.stdout.splitlines()
+    out = _under_valgrind(host, lines)
     assert out.count("cycles 100 done") == 4
     assert [x for x in out if x.startswith(("cycle ", "status"))] == []
     assert len([x for x in out if x.startswith("log wrong 3")]) == 400   # the wrong GUID, refused each time
@@ -124,11 +130,6 @@ def test_turbulence_gust_generator_cycles_under_valgrind(host, tmp_path) -> None
     lines = [f"lib turbulence {_library(block)}",
              f"cycles turbulence 20 {block.fmi[2].md.guid} {(block.fmi[2].unz / 'resources').as_uri()} "
              f"{_vrs(block, block.inputs)} {_vrs(block, block.outputs)}"]
-    result = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", str(host)],
-                            input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=900)
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert "ERROR SUMMARY: 0 errors" in result.stderr
-    assert "definitely lost" not in result.stderr or "definitely lost: 0 bytes" in result.stderr
-    out = result.stdout.splitlines()
+    out = _under_valgrind(host, lines)
     assert out.count("cycles 20 done") == 1 and [x for x in out if x.startswith(("cycle ", "status"))] == []
     block.close_all()

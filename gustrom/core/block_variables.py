@@ -149,7 +149,8 @@ STATION_PARAMETERS: tuple[tuple[str, tuple[int, ...], str, str], ...] = (
 
 
 def _station_parameters(name: str) -> list[BlockVariable]:
-    """The parameters ``<station>.<suffix>`` of one station (:data:`STATION_PARAMETERS`), start values 0."""
+    """The parameters ``<station>.<suffix>`` of one station (:data:`STATION_PARAMETERS`): start values 0, the
+    axes the identity (a massless station in body axes)."""
     rows = []
     for suffix, shape, unit, text in STATION_PARAMETERS:
         base = f"{name}.{suffix}"
@@ -160,7 +161,8 @@ def _station_parameters(name: str) -> list[BlockVariable]:
         for k in range(n ** len(shape)):
             index = f"{k + 1}" if len(shape) == 1 else f"{k // n + 1},{k % n + 1}"
             u = added_mass_unit(k // n, k % n) if suffix == "added_mass" else unit
-            rows.append(_real(f"{base}[{index}]", u, f"{text} ({index}) of station {name}", "parameter", 0.0))
+            start = 1.0 if suffix == "axes" and k // n == k % n else 0.0      # axes: the identity (body axes)
+            rows.append(_real(f"{base}[{index}]", u, f"{text} ({index}) of station {name}", "parameter", start))
     return rows
 
 
