@@ -9,6 +9,7 @@
                      [--pitch-deg DEG] [--t-end S] [--dt S] --out FILE.csv
     gustrom validate OUT [--fmus native|python] [--json] [--no-convergence]
     gustrom turbulence OUT [--direction vertical|lateral] [--fg F_G] [--json] [--plots DIR]
+    gustrom sweep    OUT [--H-count N] [--fg F_G] [--json] [--no-figures]
     gustrom demo     [--out OUT] [--aircraft …] [--preset …]      (build + validate)
     gustrom --version
 
@@ -33,12 +34,14 @@ import numpy as np
 from gustrom import __version__
 from gustrom.builder.aircraft.definition import Aircraft, available_presets, load_aircraft
 from gustrom.builder.reduction.identification import VARIANTS
+from gustrom.builder.pipeline.sweep import DEFAULT_H_COUNT, MAX_H_COUNT, MIN_H_COUNT
 from gustrom.builder.reduction.pod import SNAPSHOT_KINDS
 from gustrom.core.errors import GustromError, InputError, require_positive
 from gustrom.harness.system import FMU_SETS
 
 if TYPE_CHECKING:
     from gustrom.builder.pipeline.documents import BuildSummary, TurbulenceAnalysis, TurbulenceDocument
+    from gustrom.builder.pipeline.sweep import SweepDocument
 
 EXIT_OK, EXIT_TOLERANCE, EXIT_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -346,6 +349,45 @@ def turbulence_table(doc: "TurbulenceDocument") -> list[str]:
     return lines
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from gustrom.builder.pipeline.sweep import run_sweep
+    fg = None if args.fg is None else require_positive("--fg", args.fg)
+    doc = run_sweep(Path(args.out), args.h_count, fg, figures=not args.no_figures)
+    if args.json:
+        sys.stdout.write(doc.to_json())
+    else:
+        print("\n".join(sweep_table(doc)))
+        print(f"report: {Path(args.out) / 'sweep' / 'index.md'}")
+    return EXIT_OK if doc.passed else EXIT_TOLERANCE
+
+
+def sweep_table(doc: "SweepDocument") -> list[str]:
+    """The text of `gustrom sweep`: the conditions, the envelope of every excited load, the spot checks, the cost."""
+    g, u, tm = doc.gradients_m, doc.design_velocities_m_s, doc.timing
+    lines = [f"{doc.aircraft.name}, preset {doc.aircraft.preset}: CS-25.341(a) discrete gust through the {doc.rom} ROM, "
+             f"{len(g)} gradients H = {g[0]:g}-{g[-1]:g} m, U_ds = {u[0]:.4g}-{u[-1]:.4g} m/s TAS (F_g {doc.fg:g}, "
+             f"{doc.altitude_m:g} m), {', '.join(doc.directions)}, both senses",
+             f"{'load':22s} {'unit':5s} {'1 g':>12s} {'max':>12s} {'critical':24s} {'min':>12s} {'critical':24s}"]
+    for r in doc.envelope:
+        if r.excited:
+            lines.append(f"{r.quantity:22s} {r.unit:5s} {r.one_g:12.5g} {r.maximum:12.5g} "
+                         f"{f'{r.max_sense} H={r.max_H_m:.4g} m t={r.max_time_s:.3f} s':24s} {r.minimum:12.5g} "
+                         f"{r.min_sense} H={r.min_H_m:.4g} m t={r.min_time_s:.3f} s")
+    quiet = [r.quantity for r in doc.envelope if not r.excited]
+    if quiet:
+        lines.append(f"not excited (1 g only): {', '.join(quiet)}")
+    checks = doc.spot_checks
+    worst = max(checks, key=lambda c: max(c.peak_rel_error, c.envelope_error), default=None)
+    if worst is not None:
+        lines.append(f"FOM spot checks at H = {', '.join(f'{h:.4g}' for h in doc.spot_H_m)} m: "
+                     f"{sum(c.passed for c in checks)} of {len(checks)} load rows within {100 * worst.tolerance:g}% "
+                     f"(peak and envelope error); largest {100 * max(worst.peak_rel_error, worst.envelope_error):.3f}% "
+                     f"({worst.quantity}, H = {worst.H_m:.4g} m, {worst.direction}): {'ok' if doc.passed else 'FAIL'}")
+    lines.append(f"cost: {tm.rom_runs} ROM runs in {tm.rom_sweep_s:.3f} s, one FOM gust run {tm.fom_gust_run_s:.3f} s: "
+                 f"sweep/FOM run = {tm.ratio:.3f}")
+    return lines
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """`gustrom build` on the aircraft, then `gustrom validate` on the result."""
     args.variant, args.pod_snapshots, args.dt, args.no_nonlinear = "interpolated", "coupled", 0.002, False
@@ -419,6 +461,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the analysis as a JSON document")
     p.add_argument("--plots", help="write a PSD figure per load (PNG) into this folder (not inside OUT)")
     p.set_defaults(func=cmd_turbulence)
+    p = sub.add_parser("sweep", help="CS-25 discrete-gust sweep of a build through its ROM: loads envelopes with the "
+                                     "critical H, FOM spot checks, figures (written to OUT/sweep/)")
+    p.add_argument("out", help="output folder of `gustrom build` (gets OUT/sweep/)")
+    p.add_argument("--H-count", dest="h_count", type=int, default=DEFAULT_H_COUNT,
+                   help=f"gust gradients, equally spaced over 9-107 m, both ends included ({MIN_H_COUNT} to "
+                        f"{MAX_H_COUNT}; default {DEFAULT_H_COUNT})")
+    p.add_argument("--fg", type=float, help="flight-profile alleviation factor F_g for U_ds (default: the build's)")
+    p.add_argument("--json", action="store_true", help="print the sweep document (OUT/sweep/sweep.json) as JSON")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("demo", help="build the (default) aircraft and validate its FMUs: the main job")
     _aircraft_args(p)
     p.add_argument("--out", default="out", help="output folder (default: ./out)")

@@ -1,0 +1,423 @@
+"""CS-25.341(a) discrete-gust sweep of a build through its ROM: loads envelopes (`gustrom sweep`).
+
+For one build folder OUT (docs/design.md §9.5):
+
+1. gradients H: ``count`` (at least :data:`MIN_H_COUNT`) equally spaced over 9–107 m, both ends
+   included, each with its design velocity U_ds = U_ref(h) F_g (H / 107 m)^(1/6), TAS
+   (:func:`gustrom.core.gust.design_gust_velocity_tas`; the build's altitude, F_g of the build);
+2. every gust direction the combined ROM takes (inputs ``gust.w[i]``, ``gust.v[i]``:
+   :func:`.turbulence.directions_of`) in both senses (vertical: up and down; lateral: air moving
+   toward +y and toward −y). All H of one direction advance together, one state column per H, by
+   the rate hold of the ROM FMUs (:class:`gustrom.core.linear_model.RateHold`), the '1-cos' gust
+   (:func:`gustrom.core.gust.one_minus_cosine`) at the gust stations on the FOM's front timing
+   (:func:`.cases.station_front_time`). The ROM is linear: the opposite sense is the negated response;
+3. for every load — the integrated F, M, ΔC_L, ΔC_m, n_z (:data:`INTEGRATED`) and every
+   monitoring-station component — the maximum and minimum of 1 g + increment over each run, and
+   the envelope: the largest maximum and the smallest minimum over all runs, with the critical
+   direction, sense, H and time. The 1 g values are the trimmed aerodynamic loads, their
+   coefficients, n_z = 1 and the stations' 1 g trim loads of ``summary.json``;
+4. FOM spot checks at three H of the grid that are not among the build's cases
+   (:func:`spot_gradients`): the linear FOM in the same gust; per excited load the build's metrics
+   (:func:`.cases.error_metrics`) of the increment, and the error of the run's maximum and minimum
+   of 1 g + increment relative to the FOM's peak increment, both gated at 1 %;
+5. the wall time of the whole ROM sweep against that of one FOM gust run in the same process.
+
+:func:`run_sweep` writes ``OUT/sweep/`` (:data:`SWEEP_DIR`: ``sweep.json``, ``envelope.csv``,
+``runs.csv``, ``index.md`` and the figures of :mod:`.sweep_figures`) and lists it in the build's
+manifest.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+from tqdm import tqdm
+
+from gustrom.builder.aircraft.definition import load_aircraft
+from gustrom.builder.fom.coupled import FullOrderModel, assemble
+from gustrom.builder.fom.time_domain import simulate_fom
+from gustrom.core.errors import InputError, require_positive
+from gustrom.core.gust import GRADIENT_MAX, GRADIENT_MIN, UP_GUST_SIGN, design_gust_velocity_tas, \
+    one_minus_cosine, penetration
+from gustrom.core.gust_transfer import direction_inputs
+from gustrom.core.linear_model import LinearModel, RateHold
+
+from .build import CS25_FG
+from .cases import GUST_H, TOLERANCE, error_metrics, fom_gust, station_front_time
+from .documents import AircraftInfo, BuildSummary, Document
+from .output import add_to_manifest, read_manifest, write_text_atomic
+from .turbulence import directions_of, excited, is_station_load
+
+MIN_H_COUNT = 20            #: gradients at least (issue 14)
+MAX_H_COUNT = 100           #: gradients at most: the runs' load histories are kept for the correlated-load plots
+DEFAULT_H_COUNT = 25
+BLOCK = 256                 #: time samples whose gust inputs are evaluated at once
+SPOT_FRACTIONS = (0.25, 0.5, 0.75)   #: of the H range: the FOM spot checks take the nearest grid H not a build case
+INTEGRATED = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "CL", "Cm", "load_factor")   #: integrated loads of the sweep
+#: direction -> its two senses, each with its sign relative to the first (the ROM is linear)
+SENSES = {"vertical": (("up", 1.0), ("down", -1.0)), "lateral": (("+y", 1.0), ("-y", -1.0))}
+#: direction -> sign of the gust component of the first sense per unit U_ds: an up-gust has w < 0, "+y" has v > 0
+FIRST_SENSE_SIGN = {"vertical": UP_GUST_SIGN, "lateral": 1.0}
+SWEEP_DIR = "sweep"
+TRIM_CHECK = 1e-9           #: the reassembled FOM's station trim loads against summary.json, of the largest
+
+
+# ----------------------------------------------------------------------------- the document
+@dataclass(kw_only=True)
+class EnvelopeRow:
+    """One load's envelope over the sweep: 1 g + increment, largest and smallest, and where (SI units)."""
+
+    quantity: str
+    unit: str
+    one_g: float
+    excited: bool                     # its largest increment is at least NOT_EXCITED of the largest of its unit
+    maximum: float
+    max_direction: str
+    max_sense: str
+    max_H_m: float
+    max_time_s: float
+    minimum: float
+    min_direction: str
+    min_sense: str
+    min_H_m: float
+    min_time_s: float
+
+
+@dataclass(kw_only=True)
+class SpotCheckRow:
+    """One load at one spot-check H: the ROM against the linear FOM (fractions; values SI)."""
+
+    H_m: float
+    direction: str
+    quantity: str
+    rom_max: float                    # 1 g + increment, largest over the run of the first sense
+    rom_min: float
+    fom_max: float
+    fom_min: float
+    peak_rel_error: float             # of the increment (cases.error_metrics)
+    nrmse: float
+    peak_time_shift_s: float
+    envelope_error: float             # max(|Δmax|, |Δmin|) / max|increment of the FOM|
+    tolerance: float
+    passed: bool
+
+
+@dataclass(kw_only=True)
+class SweepTiming:
+    """Wall seconds of the ROM sweep and of one FOM gust run, in the same process."""
+
+    rom_runs: int                     # directions x senses x gradients
+    rom_sweep_s: float                # every ROM run, envelope extraction included
+    fom_gust_run_s: float             # the first FOM spot-check run
+    ratio: float                      # rom_sweep_s / fom_gust_run_s
+
+
+@dataclass(kw_only=True)
+class SweepDocument(Document):
+    """``OUT/sweep/sweep.json``, also what `gustrom sweep OUT --json` prints."""
+
+    FILE_NAME: ClassVar[str] = "sweep.json"
+    build: str
+    aircraft: AircraftInfo
+    rom: str = "combined"
+    altitude_m: float
+    speed_m_s: float
+    fg: float
+    dt_s: float
+    t_end_s: float
+    directions: list[str]
+    gradients_m: list[float]
+    design_velocities_m_s: list[float]   # U_ds, TAS, one per gradient
+    envelope: list[EnvelopeRow]
+    spot_H_m: list[float]
+    spot_checks: list[SpotCheckRow]
+    timing: SweepTiming
+    files: list[str] = field(default_factory=list)   # relative to OUT
+    passed: bool
+
+
+# ----------------------------------------------------------------------------- the method
+def gradients(count: int) -> np.ndarray:
+    """``count`` gust gradients H (m) equally spaced over 9–107 m, both ends included; InputError outside
+    :data:`MIN_H_COUNT`..:data:`MAX_H_COUNT`."""
+    if isinstance(count, bool) or not isinstance(count, int) or not MIN_H_COUNT <= count <= MAX_H_COUNT:
+        raise InputError(f"--H-count must be a whole number from {MIN_H_COUNT} to {MAX_H_COUNT}, got {count!r}")
+    return np.linspace(GRADIENT_MIN, GRADIENT_MAX, count)
+
+
+def design_velocities(grads: np.ndarray, fg: float, altitude: float) -> np.ndarray:
+    """U_ds (m/s TAS) of each gradient (CS-25.341(a)(5)); InputError for an altitude outside CS-25's range."""
+    try:
+        return np.array([design_gust_velocity_tas(float(h), fg, altitude) for h in grads])
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+
+
+def spot_gradients(grads: np.ndarray, avoid: tuple[float, ...] = GUST_H) -> list[float]:
+    """Three H of ``grads`` for the FOM spot checks: nearest to :data:`SPOT_FRACTIONS` of the range, none in ``avoid``."""
+    free = [float(h) for h in grads if not np.any(np.isclose(h, avoid, rtol=0.0, atol=1e-9))]
+    chosen: list[float] = []
+    for f in SPOT_FRACTIONS:
+        target = grads[0] + f * (grads[-1] - grads[0])
+        chosen.append(min((h for h in free if h not in chosen), key=lambda h: abs(h - target)))
+    return sorted(chosen)
+
+
+def rom_increments(model: LinearModel, direction: str, loads: list[str], grads: np.ndarray,
+                   velocities: np.ndarray, speed: float, t_start: float, time_s: np.ndarray,
+                   progress: str | None = None) -> np.ndarray:
+    """Increments (n_t, n_loads, n_H) of ``loads`` in the first sense of :data:`SENSES` (module docstring, step 2).
+
+    The front reaches the most forward gust station at ``t_start``; ``time_s`` is uniform, from 0.
+    """
+    inputs, stations = direction_inputs(model, direction)
+    x_all = model.extras["station_x"]
+    x = x_all[stations][None, :, None]
+    amplitude = FIRST_SENSE_SIGN[direction] * np.asarray(velocities, float)[None, None, :]
+    rows = [model.output_names.index(q) for q in loads]
+    dt = float(time_s[1] - time_s[0])
+
+    def gust_block(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inputs and rates (n_b, m, n_H) at the times ``t``."""
+        s = penetration(t[:, None, None], x, float(x_all.max()), speed, t_start)
+        u, u_dot = np.zeros((2, t.size, len(model.inputs), grads.size))
+        if s.max() < 0.0 or s.min() > 2.0 * grads.max():          # the gust not yet at, or past, every station
+            return u, u_dot
+        u[:, inputs], slope = one_minus_cosine(s, grads[None, None, :], amplitude)
+        u_dot[:, inputs] = speed * slope
+        return u, u_dot
+
+    hold = RateHold(model)
+    y = np.empty((time_s.size, len(rows), grads.size))
+    xi = None
+    with tqdm(total=time_s.size, desc=progress, unit="step", leave=False, disable=progress is None) as bar:
+        for start in range(0, time_s.size, BLOCK):
+            u, u_dot = gust_block(time_s[start:start + BLOCK])
+            for k in range(u.shape[0]):
+                xi = hold.start(np.zeros((model.order, grads.size)), u[0]) if xi is None else \
+                    hold.step(xi, u_prev, u_dot_prev, dt)
+                y[start + k] = hold.outputs(xi, u[k], u_dot[k])[rows]
+                u_prev, u_dot_prev = u[k], u_dot[k]
+            bar.update(u.shape[0])
+    return y
+
+
+@dataclass(frozen=True)
+class RunExtremes:
+    """Per load and gradient, the extremes of the increment of the first sense and their sample indices."""
+
+    high: np.ndarray       # (n_loads, n_H) max over t of the increment
+    low: np.ndarray        # (n_loads, n_H) min over t
+    k_high: np.ndarray     # (n_loads, n_H) sample index of high
+    k_low: np.ndarray
+
+
+def extremes(increments: np.ndarray) -> RunExtremes:
+    """:class:`RunExtremes` of increments (n_t, n_loads, n_H)."""
+    return RunExtremes(increments.max(axis=0), increments.min(axis=0), increments.argmax(axis=0),
+                       increments.argmin(axis=0))
+
+
+def run_values(one_g: np.ndarray, ext: RunExtremes, sign: float) -> tuple[np.ndarray, np.ndarray]:
+    """(max, min) over each run of 1 g + increment, (n_loads, n_H), for the sense of ``sign`` (±1 of the first)."""
+    if sign > 0:
+        return one_g[:, None] + ext.high, one_g[:, None] + ext.low
+    return one_g[:, None] - ext.low, one_g[:, None] - ext.high
+
+
+def envelope(loads: list[str], units: list[str], one_g: np.ndarray, by_direction: dict[str, RunExtremes],
+             grads: np.ndarray, time_s: np.ndarray) -> list[EnvelopeRow]:
+    """The envelope of every load over directions, senses and gradients (module docstring, step 3)."""
+    peaks = np.max([np.maximum(np.abs(e.high), np.abs(e.low)).max(axis=1) for e in by_direction.values()], axis=0)
+    live = excited(peaks, units)
+    rows = []
+    for i, q in enumerate(loads):
+        best_max, best_min = None, None
+        for direction, ext in by_direction.items():
+            for sense, sign in SENSES[direction]:
+                high, low = run_values(one_g, ext, sign)
+                j, k = int(np.argmax(high[i])), int(np.argmin(low[i]))
+                t_max = time_s[(ext.k_high if sign > 0 else ext.k_low)[i, j]]
+                t_min = time_s[(ext.k_low if sign > 0 else ext.k_high)[i, k]]
+                if best_max is None or high[i, j] > best_max[0]:
+                    best_max = (float(high[i, j]), direction, sense, float(grads[j]), float(t_max))
+                if best_min is None or low[i, k] < best_min[0]:
+                    best_min = (float(low[i, k]), direction, sense, float(grads[k]), float(t_min))
+        rows.append(EnvelopeRow(
+            quantity=q, unit=units[i], one_g=float(one_g[i]), excited=bool(live[i]),
+            maximum=best_max[0], max_direction=best_max[1], max_sense=best_max[2], max_H_m=best_max[3],
+            max_time_s=best_max[4], minimum=best_min[0], min_direction=best_min[1], min_sense=best_min[2],
+            min_H_m=best_min[3], min_time_s=best_min[4]))
+    return rows
+
+
+def spot_check(fom: FullOrderModel, direction: str, H: float, U: float, loads: list[str], units: list[str],
+               one_g: np.ndarray, rom: np.ndarray, time_s: np.ndarray) -> tuple[list[SpotCheckRow], float]:
+    """The linear FOM against the ROM increments ``rom`` (n_t, n_loads) at one H (module docstring, step 4).
+
+    Returns the rows of the excited loads (FOM peak at least NOT_EXCITED of the largest of its unit) and the
+    FOM run's wall seconds.
+    """
+    sign = FIRST_SENSE_SIGN[direction]
+    t = time.perf_counter()
+    ref = simulate_fom(fom, float(time_s[-1]), float(time_s[1] - time_s[0]),
+                       gust=fom_gust(fom, H, sign * U / UP_GUST_SIGN), direction=direction,
+                       progress=f"FOM spot check, {direction} H = {H:.4g} m")
+    seconds = time.perf_counter() - t
+    fom_inc = np.column_stack([ref.columns[q] for q in loads])
+    live = excited(np.abs(fom_inc).max(axis=0), units)
+    rows = []
+    for i in np.flatnonzero(live):
+        m = error_metrics(time_s, fom_inc[:, i], rom[:, i])
+        peak = float(np.abs(fom_inc[:, i]).max())
+        env = max(abs(rom[:, i].max() - fom_inc[:, i].max()), abs(rom[:, i].min() - fom_inc[:, i].min())) / peak
+        rows.append(SpotCheckRow(
+            H_m=H, direction=direction, quantity=loads[i], rom_max=float(one_g[i] + rom[:, i].max()),
+            rom_min=float(one_g[i] + rom[:, i].min()), fom_max=float(one_g[i] + fom_inc[:, i].max()),
+            fom_min=float(one_g[i] + fom_inc[:, i].min()), envelope_error=float(env), tolerance=TOLERANCE,
+            passed=bool(m["peak_rel_error"] <= TOLERANCE and env <= TOLERANCE), **m))
+    return rows, seconds
+
+
+# ----------------------------------------------------------------------------- the build folder
+@dataclass(frozen=True)
+class Sweep:
+    """Everything :func:`run_sweep` computed: the document and the runs the figures draw."""
+
+    document: SweepDocument
+    loads: list[str]
+    units: list[str]
+    one_g: np.ndarray                         # (n_loads,)
+    time_s: np.ndarray
+    increments: dict[str, np.ndarray]         # direction -> (n_t, n_loads, n_H), first sense
+    extremes: dict[str, RunExtremes]
+
+
+def sweep_loads(model: LinearModel) -> tuple[list[str], list[str]]:
+    """The loads the sweep follows, as the model names them, and their units: :data:`INTEGRATED`, then the stations."""
+    sig = [s for s in model.outputs if s.name in INTEGRATED or is_station_load(s.name)]
+    return [s.name for s in sig], [s.unit for s in sig]
+
+
+def one_g_values(fom: FullOrderModel, summary: BuildSummary, loads: list[str]) -> np.ndarray:
+    """1 g value of each load: trimmed aerodynamic loads and coefficients, n_z = 1, the stations' trim loads of
+    summary.json — InputError if the reassembled FOM's station trim loads differ from them."""
+    f = np.asarray(fom.trim.steady.loads[:6], float)
+    values = dict(zip(INTEGRATED, [*f, *(fom.coefficient_rows() @ f), 1.0]))
+    stored = np.array([v for st in summary.fom.stations for v in st.trim])
+    if stored.size:
+        again = fom.station_trim_loads.ravel()
+        if again.shape != stored.shape or np.max(np.abs(again - stored)) > TRIM_CHECK * np.max(np.abs(stored)):
+            raise InputError("summary.json: the aircraft.toml of the build no longer gives its 1 g station loads "
+                             "(rebuild with this gustrom)")
+    for st in summary.fom.stations:
+        values.update({f"{st.name}.{c}": float(v) for c, v in zip(st.components, st.trim)})
+    missing = [q for q in loads if q not in values]
+    if missing:
+        raise InputError(f"summary.json: no 1 g value of {', '.join(missing)} (the ROM's outputs and the build's "
+                         "stations differ)")
+    return np.array([values[q] for q in loads])
+
+
+def sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None) -> Sweep:
+    """The sweep of the build folder ``out`` (module docstring, steps 1–5); reads ``out`` only.
+
+    ``fg`` defaults to the build's F_g (:data:`~.build.CS25_FG`). InputError if ``out`` is no build.
+    """
+    out = Path(out)
+    grads = gradients(count)
+    if not out.is_dir():
+        raise InputError(f"{out} is not a folder: give the output folder of `gustrom build`")
+    read_manifest(out)
+    summary = BuildSummary.read(out / BuildSummary.FILE_NAME)
+    model = LinearModel.load(out / "rom" / "rom_combined.npz")
+    fg = CS25_FG if fg is None else require_positive("F_g", fg)
+    aircraft = load_aircraft(str(out / "aircraft.toml"), summary.aircraft.preset)
+    velocities = design_velocities(grads, fg, aircraft.flight.altitude)
+    spots = spot_gradients(grads)
+    fom = assemble(aircraft)
+    loads, units = sweep_loads(model)
+    one_g = one_g_values(fom, summary, loads)
+    dt, t_end = float(summary.options.get("dt", 0.002)), float(summary.options.get("t_gust", 8.0))
+    time_s = dt * np.arange(int(round(t_end / dt)) + 1)
+    t_start = station_front_time(fom, model.extras["station_x"])
+    directions = directions_of(model)
+
+    t = time.perf_counter()
+    increments = {d: rom_increments(model, d, loads, grads, velocities, fom.speed, t_start, time_s,
+                                    progress=f"ROM sweep, {d}") for d in directions}
+    ext = {d: extremes(y) for d, y in increments.items()}
+    rows = envelope(loads, units, one_g, ext, grads, time_s)
+    rom_seconds = time.perf_counter() - t
+
+    checks, fom_seconds = [], []
+    for d in directions:
+        for h in spots:
+            j = int(np.argmin(np.abs(grads - h)))
+            r, s = spot_check(fom, d, h, float(velocities[j]), loads, units, one_g, increments[d][:, :, j], time_s)
+            checks += r
+            fom_seconds.append(s)
+    doc = SweepDocument(
+        build=str(out), aircraft=summary.aircraft, altitude_m=aircraft.flight.altitude, speed_m_s=fom.speed, fg=fg,
+        dt_s=dt, t_end_s=float(time_s[-1]), directions=directions, gradients_m=grads.tolist(),
+        design_velocities_m_s=velocities.tolist(), envelope=rows, spot_H_m=spots, spot_checks=checks,
+        timing=SweepTiming(rom_runs=2 * len(directions) * grads.size, rom_sweep_s=rom_seconds,
+                           fom_gust_run_s=fom_seconds[0], ratio=rom_seconds / fom_seconds[0]),
+        passed=all(c.passed for c in checks))
+    return Sweep(doc, loads, units, one_g, time_s, increments, ext)
+
+
+def runs_csv(result: Sweep) -> str:
+    """``runs.csv``: per direction, sense and H, the max and min of 1 g + increment of every load (SI)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["direction", "sense", "H [m]", "U_ds [m/s]"]
+                    + [f"{q}.{k} [{u}]" for q, u in zip(result.loads, result.units) for k in ("max", "min")])
+    doc = result.document
+    for d, ext in result.extremes.items():
+        for sense, sign in SENSES[d]:
+            high, low = run_values(result.one_g, ext, sign)
+            for j, h in enumerate(doc.gradients_m):
+                values = np.column_stack([high[:, j], low[:, j]]).ravel()
+                writer.writerow([d, sense, f"{h:.12e}", f"{doc.design_velocities_m_s[j]:.12e}"]
+                                + [f"{v:.12e}" for v in values])
+    return buf.getvalue()
+
+
+ENVELOPE_FIELDS = ("quantity", "unit", "one_g", "excited", "maximum", "max_direction", "max_sense", "max_H_m",
+                   "max_time_s", "minimum", "min_direction", "min_sense", "min_H_m", "min_time_s")
+
+
+def envelope_csv(rows: list[EnvelopeRow]) -> str:
+    """``envelope.csv``: one row per load, the fields of :class:`EnvelopeRow` (SI units)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(ENVELOPE_FIELDS)
+    for r in rows:
+        writer.writerow([f"{v:.12e}" if isinstance(v, float) else v for v in (getattr(r, f) for f in ENVELOPE_FIELDS)])
+    return buf.getvalue()
+
+
+def run_sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None, figures: bool = True) -> SweepDocument:
+    """`gustrom sweep OUT`: :func:`sweep`, then ``OUT/sweep/`` written and added to the build's manifest."""
+    from .sweep_figures import figure_names, write_figures, write_page
+    result = sweep(out, count, fg)
+    folder = Path(out) / SWEEP_DIR
+    names = figure_names(result) if figures else []
+    files = [folder / n for n in ("sweep.json", "envelope.csv", "runs.csv", "index.md", *names)]
+    result.document.files = [f.relative_to(out).as_posix() for f in files]
+    add_to_manifest(out, files)
+    folder.mkdir(exist_ok=True)
+    if figures:
+        write_figures(result, folder)
+    write_text_atomic(folder / "envelope.csv", envelope_csv(result.document.envelope))
+    write_text_atomic(folder / "runs.csv", runs_csv(result))
+    write_text_atomic(folder / "index.md", write_page(result, names))
+    write_text_atomic(folder / SweepDocument.FILE_NAME, result.document.to_json())
+    return result.document
+
