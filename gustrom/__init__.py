@@ -23,7 +23,7 @@ from gustrom.builder.fom.gust_field import TravellingGust, one_minus_cosine
 from gustrom.builder.fom.time_domain import simulate_fom
 from gustrom.builder.pipeline.build import BuildOptions, build
 from gustrom.builder.pipeline.cases import fom_gust, station_gust
-from gustrom.builder.pipeline.sweep import run_sweep as sweep
+from gustrom.builder.pipeline.sweep_folder import run_sweep as sweep
 from gustrom.builder.reduction.identification import Identification, identify
 from gustrom.builder.reduction.pod import PODBasis, pod
 from gustrom.builder.reduction.rom import ReducedModel, reduce

@@ -350,7 +350,7 @@ def turbulence_table(doc: "TurbulenceDocument") -> list[str]:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from gustrom.builder.pipeline.sweep import run_sweep
+    from gustrom.builder.pipeline.sweep_folder import run_sweep
     fg = None if args.fg is None else require_positive("--fg", args.fg)
     doc = run_sweep(Path(args.out), args.h_count, fg, figures=not args.no_figures)
     if args.json:
@@ -464,7 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="CS-25 discrete-gust sweep of a build through its ROM: loads envelopes with the "
                                      "critical H, FOM spot checks, figures (written to OUT/sweep/)")
     p.add_argument("out", help="output folder of `gustrom build` (gets OUT/sweep/)")
-    p.add_argument("--H-count", dest="h_count", type=int, default=DEFAULT_H_COUNT,
+    p.add_argument("--H-count", dest="h_count", type=int, default=DEFAULT_H_COUNT, metavar="N",
                    help=f"gust gradients, equally spaced over 9-107 m, both ends included ({MIN_H_COUNT} to "
                         f"{MAX_H_COUNT}; default {DEFAULT_H_COUNT})")
     p.add_argument("--fg", type=float, help="flight-profile alleviation factor F_g for U_ds (default: the build's)")

@@ -12,7 +12,8 @@ from gustrom.builder.fom.gust_field import TravellingGust, one_minus_cosine
 from gustrom.builder.pipeline.cases import GUST_H, LINEAR_AMPLITUDE
 from gustrom.builder.pipeline.output import foreign_files, read_manifest
 from gustrom.builder.pipeline.sweep import SweepDocument, design_velocities, envelope, extremes, gradients, \
-    rom_increments, run_sweep, run_values, spot_gradients
+    rom_increments, run_values, spot_gradients
+from gustrom.builder.pipeline.sweep_folder import run_sweep
 from gustrom.cli import main
 from gustrom.core.errors import InputError
 from gustrom.core.linear_model import LinearModel

@@ -22,14 +22,10 @@ For one build folder OUT (docs/design.md §9.5):
    of 1 g + increment relative to the FOM's peak increment, both gated at 1 %;
 5. the wall time of the whole ROM sweep against that of one FOM gust run in the same process.
 
-:func:`run_sweep` writes ``OUT/sweep/`` (:data:`SWEEP_DIR`: ``sweep.json``, ``envelope.csv``,
-``runs.csv``, ``index.md`` and the figures of :mod:`.sweep_figures`) and lists it in the build's
-manifest.
+:func:`sweep` computes; :func:`.sweep_folder.run_sweep` writes ``OUT/sweep/``.
 """
 from __future__ import annotations
 
-import csv
-import io
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -50,7 +46,7 @@ from gustrom.core.linear_model import LinearModel, RateHold
 from .build import CS25_FG
 from .cases import GUST_H, TOLERANCE, error_metrics, fom_gust, station_front_time
 from .documents import AircraftInfo, BuildSummary, Document
-from .output import add_to_manifest, read_manifest, write_text_atomic
+from .output import read_manifest
 from .turbulence import directions_of, excited, is_station_load
 
 MIN_H_COUNT = 20            #: gradients at least (issue 14)
@@ -63,7 +59,6 @@ INTEGRATED = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "CL", "Cm", "load_factor")   #
 SENSES = {"vertical": (("up", 1.0), ("down", -1.0)), "lateral": (("+y", 1.0), ("-y", -1.0))}
 #: direction -> sign of the gust component of the first sense per unit U_ds: an up-gust has w < 0, "+y" has v > 0
 FIRST_SENSE_SIGN = {"vertical": UP_GUST_SIGN, "lateral": 1.0}
-SWEEP_DIR = "sweep"
 TRIM_CHECK = 1e-9           #: the reassembled FOM's station trim loads against summary.json, of the largest
 
 
@@ -370,54 +365,3 @@ def sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None) -> S
                            fom_gust_run_s=fom_seconds[0], ratio=rom_seconds / fom_seconds[0]),
         passed=all(c.passed for c in checks))
     return Sweep(doc, loads, units, one_g, time_s, increments, ext)
-
-
-def runs_csv(result: Sweep) -> str:
-    """``runs.csv``: per direction, sense and H, the max and min of 1 g + increment of every load (SI)."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(["direction", "sense", "H [m]", "U_ds [m/s]"]
-                    + [f"{q}.{k} [{u}]" for q, u in zip(result.loads, result.units) for k in ("max", "min")])
-    doc = result.document
-    for d, ext in result.extremes.items():
-        for sense, sign in SENSES[d]:
-            high, low = run_values(result.one_g, ext, sign)
-            for j, h in enumerate(doc.gradients_m):
-                values = np.column_stack([high[:, j], low[:, j]]).ravel()
-                writer.writerow([d, sense, f"{h:.12e}", f"{doc.design_velocities_m_s[j]:.12e}"]
-                                + [f"{v:.12e}" for v in values])
-    return buf.getvalue()
-
-
-ENVELOPE_FIELDS = ("quantity", "unit", "one_g", "excited", "maximum", "max_direction", "max_sense", "max_H_m",
-                   "max_time_s", "minimum", "min_direction", "min_sense", "min_H_m", "min_time_s")
-
-
-def envelope_csv(rows: list[EnvelopeRow]) -> str:
-    """``envelope.csv``: one row per load, the fields of :class:`EnvelopeRow` (SI units)."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(ENVELOPE_FIELDS)
-    for r in rows:
-        writer.writerow([f"{v:.12e}" if isinstance(v, float) else v for v in (getattr(r, f) for f in ENVELOPE_FIELDS)])
-    return buf.getvalue()
-
-
-def run_sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None, figures: bool = True) -> SweepDocument:
-    """`gustrom sweep OUT`: :func:`sweep`, then ``OUT/sweep/`` written and added to the build's manifest."""
-    from .sweep_figures import figure_names, write_figures, write_page
-    result = sweep(out, count, fg)
-    folder = Path(out) / SWEEP_DIR
-    names = figure_names(result) if figures else []
-    files = [folder / n for n in ("sweep.json", "envelope.csv", "runs.csv", "index.md", *names)]
-    result.document.files = [f.relative_to(out).as_posix() for f in files]
-    add_to_manifest(out, files)
-    folder.mkdir(exist_ok=True)
-    if figures:
-        write_figures(result, folder)
-    write_text_atomic(folder / "envelope.csv", envelope_csv(result.document.envelope))
-    write_text_atomic(folder / "runs.csv", runs_csv(result))
-    write_text_atomic(folder / "index.md", write_page(result, names))
-    write_text_atomic(folder / SweepDocument.FILE_NAME, result.document.to_json())
-    return result.document
-
