@@ -15,6 +15,7 @@ from gustrom.builder.pipeline.sweep import SweepDocument, design_velocities, env
     rom_increments, run_values, spot_gradients
 from gustrom.builder.pipeline.sweep_folder import run_sweep
 from gustrom.cli import main
+from gustrom.harness.benchmark_sweep import measure
 from gustrom.core.errors import InputError
 from gustrom.core.linear_model import LinearModel
 from gustrom.core.signals import Signal, gust_inputs
@@ -156,12 +157,13 @@ def test_sweep_of_the_coarse_build_matches_the_fom_and_the_builds_own_runs(build
     assert env["load_factor"].max_sense == "up" and env["load_factor"].min_sense == "down"
     assert 1.0 - env["load_factor"].minimum == pytest.approx(env["load_factor"].maximum - 1.0, rel=1e-12)
     assert not env["Fy"].excited and not env["Mx"].excited and env["My"].excited
-    # the build's own H = 58 m traces (linear amplitude): ROM (linear hold) and FOM, scaled to U_ds(58 m)
+    # the build's own H = 58 m traces (linear amplitude), scaled to U_ds(58 m): its ROM run (linear hold, against
+    # the sweep's rate hold: 7.6e-5 measured on the 8 s coarse build) and its FOM run (the build's 1 %)
     j = doc.gradients_m.index(58.0)
     scale = doc.design_velocities_m_s[j] / (LINEAR_AMPLITUDE * summary.fom.speed_m_s)
     with (out / "sweep" / "runs.csv").open() as fh:
         row = next(r for r in csv.DictReader(fh) if r["sense"] == "up" and float(r["H [m]"]) == 58.0)
-    for trace, tol in (("rom/traces/gust_H58_combined.csv", 2e-3), ("reference/gust_H58.csv", 1e-2)):
+    for trace, tol in (("rom/traces/gust_H58_combined.csv", 5e-4), ("reference/gust_H58.csv", 1e-2)):
         ref = read_csv(out / trace).columns
         for q in ("load_factor", f"{st.name}.bending"):
             peak = scale * ref[q].max()
@@ -175,5 +177,7 @@ def test_sweep_of_the_coarse_build_matches_the_fom_and_the_builds_own_runs(build
     text = (out / "sweep" / "index.md").read_text()
     assert "## Envelope" in text and "![loads_vertical_aircraft.png](loads_vertical_aircraft.png)" in text
     assert json.loads((out / "sweep" / "sweep.json").read_text())["schema_version"] == 1
-    # the text output, and a second run over the first
+    # a second sweep over the first; the benchmark (its numbers are measured, not asserted)
     assert run_sweep(out, 20, figures=False).gradients_m[1] == pytest.approx(9.0 + 98.0 / 19)
+    bench = measure(out, 20, repeat=1)
+    assert bench["rom_runs"] == 40 and bench["rom_sweep_s"] > 0 and bench["fom_gust_run_s"] > 0

@@ -319,49 +319,82 @@ def one_g_values(fom: FullOrderModel, summary: BuildSummary, loads: list[str]) -
     return np.array([values[q] for q in loads])
 
 
-def sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None) -> Sweep:
-    """The sweep of the build folder ``out`` (module docstring, steps 1–5); reads ``out`` only.
+@dataclass(frozen=True)
+class SweepInputs:
+    """What the sweep of one build needs, read and checked (:func:`prepare`)."""
 
-    ``fg`` defaults to the build's F_g (:data:`~.build.CS25_FG`). InputError if ``out`` is no build.
+    out: Path
+    summary: BuildSummary
+    model: LinearModel
+    fom: FullOrderModel
+    directions: list[str]
+    loads: list[str]
+    units: list[str]
+    one_g: np.ndarray             # (n_loads,)
+    grads: np.ndarray             # H, m
+    velocities: np.ndarray        # U_ds, m/s TAS
+    fg: float
+    time_s: np.ndarray
+    t_start: float                # s, the front at the most forward gust station
+
+
+def prepare(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None) -> SweepInputs:
+    """The build folder ``out`` read and checked, its FOM reassembled (InputError if ``out`` is no usable build).
+
+    ``fg`` defaults to the build's F_g (:data:`~.build.CS25_FG`).
     """
     out = Path(out)
     grads = gradients(count)
+    fg = CS25_FG if fg is None else require_positive("F_g", fg)
     if not out.is_dir():
         raise InputError(f"{out} is not a folder: give the output folder of `gustrom build`")
     read_manifest(out)
     summary = BuildSummary.read(out / BuildSummary.FILE_NAME)
-    model = LinearModel.load(out / "rom" / "rom_combined.npz")
-    fg = CS25_FG if fg is None else require_positive("F_g", fg)
+    rom_file = out / "rom" / "rom_combined.npz"
+    model = LinearModel.load(rom_file)
+    directions = directions_of(model)
+    if not directions:
+        raise InputError(f"{rom_file}: the ROM takes no gust inputs (gust.w[i] or gust.v[i])")
     aircraft = load_aircraft(str(out / "aircraft.toml"), summary.aircraft.preset)
     velocities = design_velocities(grads, fg, aircraft.flight.altitude)
-    spots = spot_gradients(grads)
     fom = assemble(aircraft)
     loads, units = sweep_loads(model)
-    one_g = one_g_values(fom, summary, loads)
     dt, t_end = float(summary.options.get("dt", 0.002)), float(summary.options.get("t_gust", 8.0))
-    time_s = dt * np.arange(int(round(t_end / dt)) + 1)
-    t_start = station_front_time(fom, model.extras["station_x"])
-    directions = directions_of(model)
+    return SweepInputs(out=out, summary=summary, model=model, fom=fom, directions=directions, loads=loads,
+                       units=units, one_g=one_g_values(fom, summary, loads), grads=grads, velocities=velocities,
+                       fg=fg, time_s=dt * np.arange(int(round(t_end / dt)) + 1),
+                       t_start=station_front_time(fom, model.extras["station_x"]))
 
-    t = time.perf_counter()
-    increments = {d: rom_increments(model, d, loads, grads, velocities, fom.speed, t_start, time_s,
-                                    progress=f"ROM sweep, {d}") for d in directions}
+
+def rom_sweep(s: SweepInputs) -> tuple[dict[str, np.ndarray], dict[str, RunExtremes], list[EnvelopeRow]]:
+    """Every ROM run (module docstring, steps 2–3): increments and extremes by direction, and the envelope."""
+    increments = {d: rom_increments(s.model, d, s.loads, s.grads, s.velocities, s.fom.speed, s.t_start, s.time_s,
+                                    progress=f"ROM sweep, {d}") for d in s.directions}
     ext = {d: extremes(y) for d, y in increments.items()}
-    rows = envelope(loads, units, one_g, ext, grads, time_s)
-    rom_seconds = time.perf_counter() - t
+    return increments, ext, envelope(s.loads, s.units, s.one_g, ext, s.grads, s.time_s)
 
+
+def sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None) -> Sweep:
+    """The sweep of the build folder ``out`` (module docstring, steps 1–5); reads ``out`` only (:func:`prepare`)."""
+    s = prepare(out, count, fg)
+    t = time.perf_counter()
+    increments, ext, rows = rom_sweep(s)
+    rom_seconds = time.perf_counter() - t
+    spots = spot_gradients(s.grads)
     checks, fom_seconds = [], []
-    for d in directions:
+    for d in s.directions:
         for h in spots:
-            j = int(np.argmin(np.abs(grads - h)))
-            r, s = spot_check(fom, d, h, float(velocities[j]), loads, units, one_g, increments[d][:, :, j], time_s)
+            j = int(np.argmin(np.abs(s.grads - h)))
+            r, sec = spot_check(s.fom, d, h, float(s.velocities[j]), s.loads, s.units, s.one_g,
+                                increments[d][:, :, j], s.time_s)
             checks += r
-            fom_seconds.append(s)
+            fom_seconds.append(sec)
     doc = SweepDocument(
-        build=str(out), aircraft=summary.aircraft, altitude_m=aircraft.flight.altitude, speed_m_s=fom.speed, fg=fg,
-        dt_s=dt, t_end_s=float(time_s[-1]), directions=directions, gradients_m=grads.tolist(),
-        design_velocities_m_s=velocities.tolist(), envelope=rows, spot_H_m=spots, spot_checks=checks,
-        timing=SweepTiming(rom_runs=2 * len(directions) * grads.size, rom_sweep_s=rom_seconds,
+        build=str(s.out), aircraft=s.summary.aircraft, altitude_m=s.fom.aircraft.flight.altitude,
+        speed_m_s=s.fom.speed, fg=s.fg, dt_s=float(s.time_s[1] - s.time_s[0]), t_end_s=float(s.time_s[-1]),
+        directions=s.directions, gradients_m=s.grads.tolist(), design_velocities_m_s=s.velocities.tolist(),
+        envelope=rows, spot_H_m=spots, spot_checks=checks,
+        timing=SweepTiming(rom_runs=2 * len(s.directions) * s.grads.size, rom_sweep_s=rom_seconds,
                            fom_gust_run_s=fom_seconds[0], ratio=rom_seconds / fom_seconds[0]),
         passed=all(c.passed for c in checks))
-    return Sweep(doc, loads, units, one_g, time_s, increments, ext)
+    return Sweep(doc, s.loads, s.units, s.one_g, s.time_s, increments, ext)
