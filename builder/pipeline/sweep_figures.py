@@ -32,7 +32,7 @@ from .turbulence_figures import PlotUnit, plot_unit
 
 #: the correlated pairs per station axes (docs/design.md §2.5), and of the integrated loads
 PAIRS = {"local": (("bending", "torque"), ("shear", "bending")), "body": (("F_z", "M_x"), ("M_x", "M_y")),
-         "aircraft": (("load_factor", "My"),)}
+         "aircraft": (("load_factor", "My"), ("Fy", "Mz"))}
 SENSE_COLOURS = ("tab:red", "tab:blue")
 Plan = list[tuple[str, Callable[[Path], None]]]
 
