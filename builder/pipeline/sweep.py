@@ -189,15 +189,17 @@ def rom_increments(model: LinearModel, direction: str, loads: list[str], grads: 
 
     hold = RateHold(model)
     y = np.empty((time_s.size, len(rows), grads.size))
-    xi = None
+    xi, last = None, None          # the state ξ and the inputs (u, u̇) of the previous sample
     with tqdm(total=time_s.size, desc=progress, unit="step", leave=False, disable=progress is None) as bar:
         for start in range(0, time_s.size, BLOCK):
             u, u_dot = gust_block(time_s[start:start + BLOCK])
             for k in range(u.shape[0]):
-                xi = hold.start(np.zeros((model.order, grads.size)), u[0]) if xi is None else \
-                    hold.step(xi, u_prev, u_dot_prev, dt)
+                if last is None:
+                    xi = hold.start(np.zeros((model.order, grads.size)), u[k])
+                else:
+                    xi = hold.step(xi, *last, dt)
                 y[start + k] = hold.outputs(xi, u[k], u_dot[k])[rows]
-                u_prev, u_dot_prev = u[k], u_dot[k]
+                last = (u[k], u_dot[k])
             bar.update(u.shape[0])
     return y
 
