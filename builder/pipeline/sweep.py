@@ -27,14 +27,17 @@ For one build folder OUT (docs/design.md §9.5):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
+import scipy.linalg as sl
+from scipy import sparse
 from tqdm import tqdm
 
 from gustrom.builder.aircraft.definition import load_aircraft
+from gustrom.builder.export.modal_form import block_diagonal
 from gustrom.builder.fom.coupled import FullOrderModel, assemble
 from gustrom.builder.fom.time_domain import simulate_fom
 from gustrom.core.errors import InputError, require_positive
@@ -163,44 +166,73 @@ def spot_gradients(grads: np.ndarray, avoid: tuple[float, ...] = GUST_H) -> list
     return sorted(chosen)
 
 
+def direction_model(model: LinearModel, direction: str, loads: list[str]) -> LinearModel:
+    """``model`` with only the gust inputs of ``direction`` (those of the other direction are zero in its runs)
+    and only ``loads`` as outputs: the same responses, with fewer operations per step."""
+    inputs, _ = direction_inputs(model, direction)
+    m = model.select_outputs(loads)
+    return replace(m, B=m.B[:, inputs], B_rate=m.B_rate[:, inputs], D=m.D[:, inputs], D_rate=m.D_rate[:, inputs],
+                   inputs=tuple(m.inputs[k] for k in inputs), rates=tuple(m.rates[k] for k in inputs))
+
+
 def rom_increments(model: LinearModel, direction: str, loads: list[str], grads: np.ndarray,
                    velocities: np.ndarray, speed: float, t_start: float, time_s: np.ndarray,
                    progress: str | None = None) -> np.ndarray:
     """Increments (n_t, n_loads, n_H) of ``loads`` in the first sense of :data:`SENSES` (module docstring, step 2).
 
-    The front reaches the most forward gust station at ``t_start``; ``time_s`` is uniform, from 0.
+    The front reaches the most forward gust station at ``t_start``; ``time_s`` is uniform, from 0. The
+    steps are those of :class:`~gustrom.core.linear_model.RateHold` (its matrices), ξ_{n+1} = Φ ξ_n + G v_n
+    with v = (u, u̇) and G = [Γ₀, Δt Γ₁], y = C ξ + [D + C B′, D′] v, taken in the modal coordinates
+    z = T⁻¹ ξ of :func:`gustrom.builder.export.modal_form.block_diagonal`, where T⁻¹ Φ T is block
+    diagonal (a sparse product per step), and a block of :data:`BLOCK` samples at a time: the input
+    and output products of a block are one matrix product each (none while the gust is away from
+    every station); only the block-diagonal step runs sample by sample.
     """
+    model = direction_model(model, direction, loads)
     inputs, stations = direction_inputs(model, direction)
     x_all = model.extras["station_x"]
-    x = x_all[stations][None, :, None]
+    x = x_all[stations][:, None, None]
     amplitude = FIRST_SENSE_SIGN[direction] * np.asarray(velocities, float)[None, None, :]
-    rows = [model.output_names.index(q) for q in loads]
     dt = float(time_s[1] - time_s[0])
+    m, k = len(model.inputs), grads.size
 
-    def gust_block(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Inputs and rates (n_b, m, n_H) at the times ``t``."""
-        s = penetration(t[:, None, None], x, float(x_all.max()), speed, t_start)
-        u, u_dot = np.zeros((2, t.size, len(model.inputs), grads.size))
-        if s.max() < 0.0 or s.min() > 2.0 * grads.max():          # the gust not yet at, or past, every station
-            return u, u_dot
-        u[:, inputs], slope = one_minus_cosine(s, grads[None, None, :], amplitude)
-        u_dot[:, inputs] = speed * slope
-        return u, u_dot
+    def gust_block(t: np.ndarray) -> np.ndarray | None:
+        """v = (u, u̇) as (2m, n_b, n_H) at the times ``t``; None while the gust is at no station."""
+        s = penetration(t[None, :, None], x, float(x_all.max()), speed, t_start)
+        if s.max() < 0.0 or s.min() > 2.0 * grads.max():
+            return None
+        v = np.zeros((2 * m, t.size, k))
+        v[inputs], slope = one_minus_cosine(s, grads[None, None, :], amplitude)
+        v[m + inputs] = speed * slope
+        return v
+
+    def times(mat: np.ndarray, blocks: np.ndarray) -> np.ndarray:
+        """``mat`` @ each sample of ``blocks`` (c, n_b, k) as one matrix product: (n_b, rows, k)."""
+        return (mat @ blocks.reshape(blocks.shape[0], -1)).reshape(-1, blocks.shape[1], k).transpose(1, 0, 2)
 
     hold = RateHold(model)
-    y = np.empty((time_s.size, len(rows), grads.size))
-    xi, last = None, None          # the state ξ and the inputs (u, u̇) of the previous sample
+    phi, gam0, gam1 = hold.cache.get(dt)
+    t_mat, _, sizes = block_diagonal(model.A)
+    t_inv = np.linalg.inv(t_mat)
+    in_blocks = sl.block_diag(*(np.ones((b, b)) for b in sizes)) != 0.0
+    step = sparse.csr_array(np.where(in_blocks, t_inv @ phi @ t_mat, 0.0))
+    gain, c_z = t_inv @ np.hstack([gam0, dt * gam1]), model.C @ t_mat
+    feed = np.hstack([hold.D_xi, model.D_rate])
+    y = np.empty((time_s.size, len(loads), k))
+    z = None
     with tqdm(total=time_s.size, desc=progress, unit="step", leave=False, disable=progress is None) as bar:
         for start in range(0, time_s.size, BLOCK):
-            u, u_dot = gust_block(time_s[start:start + BLOCK])
-            for k in range(u.shape[0]):
-                if last is None:
-                    xi = hold.start(np.zeros((model.order, grads.size)), u[k])
-                else:
-                    xi = hold.step(xi, *last, dt)
-                y[start + k] = hold.outputs(xi, u[k], u_dot[k])[rows]
-                last = (u[k], u_dot[k])
-            bar.update(u.shape[0])
+            t = time_s[start:start + BLOCK]
+            v = gust_block(t)
+            if z is None:
+                z = t_inv @ hold.start(np.zeros((model.order, k)), np.zeros((m, k)) if v is None else v[:m, 0])
+            forcing = None if v is None else times(gain, v)
+            states = np.empty((model.order, t.size, k))
+            for n in range(t.size):
+                states[:, n] = z
+                z = step @ z if forcing is None else step @ z + forcing[n]
+            y[start:start + t.size] = times(c_z, states) + (0.0 if v is None else times(feed, v))
+            bar.update(t.size)
     return y
 
 
