@@ -34,6 +34,7 @@ from typing import ClassVar
 import numpy as np
 import scipy.linalg as sl
 from scipy import sparse
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from gustrom.builder.aircraft.definition import load_aircraft
@@ -401,9 +402,13 @@ def prepare(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None) ->
 
 
 def rom_sweep(s: SweepInputs) -> tuple[dict[str, np.ndarray], dict[str, RunExtremes], list[EnvelopeRow]]:
-    """Every ROM run (module docstring, steps 2–3): increments and extremes by direction, and the envelope."""
-    increments = {d: rom_increments(s.model, d, s.loads, s.grads, s.velocities, s.fom.speed, s.t_start, s.time_s,
-                                    progress=f"ROM sweep, {d}") for d in s.directions}
+    """Every ROM run (module docstring, steps 2–3): increments and extremes by direction, and the envelope.
+
+    The products run on one BLAS thread: they are many small ones (a block of 256 samples at a time), for
+    which BLAS threads cost more in start-up and contention than they gain (README, sweep cost)."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        increments = {d: rom_increments(s.model, d, s.loads, s.grads, s.velocities, s.fom.speed, s.t_start,
+                                        s.time_s, progress=f"ROM sweep, {d}") for d in s.directions}
     ext = {d: extremes(y) for d, y in increments.items()}
     return increments, ext, envelope(s.loads, s.units, s.one_g, ext, s.grads, s.time_s)
 
