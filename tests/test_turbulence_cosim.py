@@ -23,7 +23,8 @@ def test_the_statistical_bandwidth_and_tolerance_of_a_one_pole_spectrum() -> Non
 
 @pytest.mark.slow
 def test_co_simulated_load_rms_in_turbulence_matches_a_bar_sigma(coarse_build) -> None:
-    """600 s at h = 5 ms (RMS over 60..600 s, seed 7): every excited load of CoupledGustROM within 3 ε + 1 % of Ā σ,
+    """600 s at h = 5 ms (RMS over 60..600 s, seed 7): every excited load of CoupledGustROM, the monitoring-station
+    components included, within 3 ε + 1 % of Ā σ,
     ε = 1/(2√(B T)) (B ≈ 0.7 Hz for F_z: ε ≈ 2.6 %; measured errors at most a few %). The realisation's
     stationary RMS √(Σ|H(ω_k)|² a_k²/2) equals Ā σ within 0.3 % (stratified lines against the quadrature; measured
     ≤ 0.05 %), and the record of M_y follows the realisation's stationary response Re Σ H(ω_k) a_k e^{i(ω_k τ + φ_k)}
@@ -33,12 +34,14 @@ def test_co_simulated_load_rms_in_turbulence_matches_a_bar_sigma(coarse_build) -
     out, summary = coarse_build
     run = tc.run_time_domain(out, "vertical", seed=7, t_end=600.0, h=0.005, settle=60.0)
     rows = {r.quantity: r for r in run.rows}
-    assert {"Fz", "My", "load_factor"} <= set(rows)
+    assert {"Fz", "My", "load_factor", "wing_root.bending", "htail_root.shear"} <= set(rows)
     bad = [(r.quantity, r.rel_error, r.tolerance) for r in run.rows if not r.passed]
     assert not bad
     for r in run.rows:
         assert r.realisation == pytest.approx(r.a_bar_sigma, rel=3e-3), r.quantity
-        assert r.tolerance < 0.1, r.quantity                                # the check has teeth
+        # the check has teeth: 3 ε + 1 % below 10 % for the integrated loads, below 20 % for a station's
+        # narrow-band components (the wing root's spanwise force: B = 0.32 Hz, 12.4 %)
+        assert r.tolerance < (0.1 if "." not in r.quantity else 0.2), r.quantity
     assert rows["My"].deviation < 0.03
     analysis = next(a for a in summary.turbulence if a.direction == "vertical")
     assert run.sigma == analysis.u_sigma_m_s and run.omega_max == analysis.omega_max_rad_s
