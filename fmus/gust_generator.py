@@ -31,7 +31,9 @@ if that is <= 0, the flight-profile alleviation factor of ``MLW``, ``MTOW``, ``M
 Outputs at each station i (flight-dynamics body axes, z down): ``gust.w[i]`` = -U (a positive
 design velocity is an up-gust) and ``gust.w_dot[i]`` for ``direction`` = 1 (vertical), or
 ``gust.v[i]`` = +U (air moving toward +y) and ``gust.v_dot[i]`` for ``direction`` = 2
-(lateral); the other direction's outputs are 0. The rates are analytic:
+(lateral), the other direction's outputs 0; or both, from 45°: ``gust.w[i]`` = −U/√2 and
+``gust.v[i]`` = +U/√2 with their rates for ``direction`` = 3 (oblique;
+:data:`gustrom.core.gust.DIRECTION_COMPONENTS`). The rates are analytic:
 dU/dt = (U_ds / 2) (pi / H) sin(pi s / H) U_inf. Outputs are evaluated exactly at each
 communication point (no integration). ``gust.U_ds`` is the design velocity used (TAS, m/s)
 and ``gust.H`` the gust gradient used (m).
@@ -50,6 +52,10 @@ from pythonfmu.enums import Fmi2Causality
 
 DEFAULT_STATIONS = 8
 H_MIN, H_MAX = gust.GRADIENT_MIN, gust.GRADIENT_MAX  #: CS-25 gust gradient range, m
+#: the ``direction`` parameter -> (w, v) per unit U (gustrom.core.gust.DIRECTION_COMPONENTS)
+COMPONENTS = {code: gust.DIRECTION_COMPONENTS[name] for name, code in gust.DIRECTION_CODES.items()}
+DIRECTION_TEXT = ("gust direction: 1 = vertical (up-gust for U_ds > 0), 2 = lateral (+y), 3 = oblique, from 45° "
+                  "between them (w = -U/sqrt(2), v = +U/sqrt(2))")
 H_L_RTOL = 1e-12  #: relative tolerance within which an explicit H counts as equal to L / 2
 
 
@@ -110,7 +116,7 @@ class GustGenerator(rt.GustromSlave):
                       description="true airspeed U_inf: gust travel speed relative to the aircraft and EAS->TAS")
         self.add_real("amplitude", 0.0, causality=par, unit="m/s",
                       description="explicit design gust velocity (TAS); nonzero overrides the CS-25 value")
-        self.add_integer("direction", 1, description="gust direction: 1 = vertical (up-gust for U_ds > 0), 2 = lateral (+y)")
+        self.add_integer("direction", 1, description=DIRECTION_TEXT)
         self.add_real("t_start", 1.0, causality=par, unit="s", description="time when the gust front reaches station 1")
         self.add_boolean("allow_any_length", False, description="accept any H > 0 instead of the CS-25 range 9..107 m")
         self.station_names = rt.names("station.x", n)
@@ -172,8 +178,9 @@ class GustGenerator(rt.GustromSlave):
         if v["t_start"] < self.start_time:
             raise rt.ParameterError(f"'t_start' = {v['t_start']!r} s lies before the start time {self.start_time!r} s: "
                                     "the gust front may not reach station 1 before the run starts")
-        if v["direction"] not in (1, 2):
-            raise rt.ParameterError(f"'direction' must be 1 (vertical) or 2 (lateral), got {v['direction']!r}")
+        if v["direction"] not in COMPONENTS:
+            raise rt.ParameterError(f"'direction' must be 1 (vertical), 2 (lateral) or 3 (oblique, 45°), "
+                                    f"got {v['direction']!r}")
         if v["Fg"] > 1.0:
             raise rt.ParameterError(f"'Fg' must be <= 1, got {v['Fg']!r}")
         x1 = v[self.station_names[0]]
@@ -199,18 +206,14 @@ class GustGenerator(rt.GustromSlave):
         """Set every output to its value at time ``t``."""
         v = self.values
         h, speed, u_ds = self.h, v["airspeed"], self.u_ds
-        vertical = v["direction"] == 1
+        cw, cv = COMPONENTS[v["direction"]]
         x1, t_start = v[self.station_names[0]], v["t_start"]
-        sign = gust.UP_GUST_SIGN
         v["gust.U_ds"] = u_ds
         v["gust.H"] = h
         for i in range(self.n):
             s = gust.penetration(t, v[self.station_names[i]], x1, speed, t_start)
             u, du_ds = gust.one_minus_cosine(s, h, u_ds)
             du = du_ds * speed
-            if vertical:  # 0.0 + keeps +0.0 outside the gust
-                v[self.w_names[i]], v[self.w_dot_names[i]] = 0.0 + sign * u, 0.0 + sign * du
-                v[self.v_names[i]], v[self.v_dot_names[i]] = 0.0, 0.0
-            else:
-                v[self.w_names[i]], v[self.w_dot_names[i]] = 0.0, 0.0
-                v[self.v_names[i]], v[self.v_dot_names[i]] = u, du
+            # 0.0 + keeps +0.0 outside the gust
+            v[self.w_names[i]], v[self.w_dot_names[i]] = 0.0 + cw * u, 0.0 + cw * du
+            v[self.v_names[i]], v[self.v_dot_names[i]] = 0.0 + cv * u, 0.0 + cv * du

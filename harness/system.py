@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -36,7 +36,8 @@ from gustrom.core import gust
 from gustrom.core.errors import InputError
 from gustrom.core.kinematics import earth_from_body, euler_rates
 from gustrom.core.linear_model import LinearModel
-from gustrom.core.signals import COUPLED_ROM_VARIABLES, unit
+from gustrom.core.gust import DIRECTION_CODES
+from gustrom.core.signals import COUPLED_ROM_VARIABLES, gust_directions, unit
 from gustrom.core.trace import Trace, read_csv
 
 from gustrom.builder.export.fmu_sets import BLOCK_NAMES, FOLDERS
@@ -54,9 +55,11 @@ FMU_SETS = ("native", "python")
 MASTERS = ("fmpy", "compiled", "libcosim")
 #: The calling order each master runs unless told (libcosim has only its own, :mod:`.libcosim_master`).
 DEFAULT_SCHEME = {"fmpy": "jacobi", "compiled": "jacobi", "libcosim": LIBCOSIM_SCHEME}
-#: Compared quantities (FOM column names) by gust direction: pitch rate, load factor, F_z, M_y.
+#: Compared quantities (FOM column names) by gust direction: pitch rate, load factor, F_z, M_y (vertical); roll
+#: and yaw rates, F_y, M_x, M_z (lateral); both sets for the gust from 45° (oblique).
 QUANTITIES = {"vertical": ("theta_dot", "load_factor", "Fz", "My"),
               "lateral": ("phi_dot", "psi_dot", "Fy", "Mx", "Mz")}
+QUANTITIES["oblique"] = QUANTITIES["vertical"] + QUANTITIES["lateral"]
 SPLIT_COLUMNS = ("x", "y", "z", "phi", "theta", "psi", "x_dot", "y_dot", "z_dot", "phi_dot", "theta_dot",
                  "psi_dot", "Fx", "Fy", "Fz", "Mx", "My", "Mz", "load_factor")
 
@@ -130,7 +133,8 @@ class GustSystem:
         """Parameters of each FMU for ``case`` (the rest keep the build's start values)."""
         values: dict[str, dict[str, float]] = {}
         if case.kind != "initial":
-            values["GustGenerator"] = {"H": case.H, "amplitude": case.amplitude, "t_start": case.gust_front_s}
+            values["GustGenerator"] = {"H": case.H, "amplitude": case.amplitude, "t_start": case.gust_front_s,
+                                       "direction": DIRECTION_CODES[case.direction]}
         if case.initial:
             if system == "split":
                 index = {"phi": 1, "theta": 2, "psi": 3}
@@ -228,7 +232,7 @@ def read_cases(out: Path, summary: BuildSummary) -> list[Case]:
         time = np.loadtxt(ref, delimiter=",", skiprows=1, usecols=0)
         cases.append(Case(c.name, c.title, c.kind, ref, float(time[-1]), float(time[1] - time[0]),
                           c.H_m, c.amplitude_m_s, c.gust_front_s, dict(c.initial),
-                          t_from.get(c.name, 0.0), gated=c.kind != "nonlinear"))
+                          t_from.get(c.name, 0.0), gated=c.kind != "nonlinear", direction=c.direction))
     return cases
 
 
@@ -237,17 +241,21 @@ def in_process_rom_trace(gs: GustSystem, case: Case) -> Trace:
     case's gust at its stations."""
     model = LinearModel.load(gs.out / "rom" / "rom_combined.npz")
     t = np.arange(0.0, case.t_end + 1e-9, case.dt)
-    g, g_dot = station_gust(gs, case, model.extras["station_x"], t)
+    g, g_dot = station_gust(gs, case, model.extras["station_x"], t, gust_directions(model.info["direction"]))
     return model.simulate(g, g_dot, case.dt, hold="rate")
 
 
-def station_gust(gs: GustSystem, case: Case, station_x: np.ndarray, time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The case's '1-cos' up-gust w and ẇ (n_t, n_stations) at the stations (:mod:`gustrom.core.gust`,
-    the build's timing: the front reaches the most forward station at ``case.gust_front_s``)."""
+def station_gust(gs: GustSystem, case: Case, station_x: np.ndarray, time: np.ndarray,
+                 directions: Sequence[str] = ("vertical",)) -> tuple[np.ndarray, np.ndarray]:
+    """The case's '1-cos' gust at the stations (:mod:`gustrom.core.gust`, the build's timing: the front reaches the
+    most forward station at ``case.gust_front_s``) as the inputs of a ROM taking ``directions``: w and ẇ
+    (n_t, n_stations), then v and v̇, as the GustGenerator makes them (:data:`gustrom.core.gust.DIRECTION_COMPONENTS`)."""
     speed = gs.trim["U0"]
     s = gust.penetration(np.asarray(time, float)[:, None], station_x, np.max(station_x), speed, case.gust_front_s)
     u, du_ds = gust.one_minus_cosine(s, case.H, case.amplitude)
-    return gust.UP_GUST_SIGN * u, gust.UP_GUST_SIGN * speed * du_ds
+    factor = dict(zip(("vertical", "lateral"), gust.DIRECTION_COMPONENTS[case.direction]))
+    return (np.hstack([factor[d] * u for d in directions]),
+            np.hstack([factor[d] * speed * du_ds for d in directions]))
 
 
 def split_record() -> list[tuple[str, str]]:

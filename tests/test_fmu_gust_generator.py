@@ -86,7 +86,7 @@ def test_computed_fg_used_when_fg_not_given(gust_fmu) -> None:
     assert res["gust.U_ds"][0] == pytest.approx(cs25.design_gust_velocity_tas(58.0, fg, 10000.0), rel=1e-14)
 
 
-@pytest.mark.parametrize("direction", [1, 2])
+@pytest.mark.parametrize("direction", [1, 2, 3])
 def test_outputs_match_closed_form_at_every_station(gust_fmu, direction) -> None:
     x = [18.0, 12.0, 5.0, 0.0, -4.0, -11.0, -25.0, -32.5]
     h, amp, t_start = 40.0, 12.5, 0.3
@@ -108,11 +108,19 @@ def test_outputs_match_closed_form_at_every_station(gust_fmu, direction) -> None
         np.testing.assert_allclose(wd, -du, rtol=0, atol=1e-12)
         assert np.all(v == 0.0) and np.all(vd == 0.0)
         assert w.min() < -0.99 * amp
-    else:
+    elif direction == 2:
         np.testing.assert_allclose(v, u, rtol=0, atol=1e-12)
         np.testing.assert_allclose(vd, du, rtol=0, atol=1e-12)
         assert np.all(w == 0.0) and np.all(wd == 0.0)
         assert v.max() > 0.99 * amp
+    else:  # from 45°: an up-gust and a gust toward +y of U/sqrt(2) each, the velocity vector of magnitude U
+        c = 1.0 / np.sqrt(2.0)
+        np.testing.assert_allclose(w, -c * u, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(wd, -c * du, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(v, c * u, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(vd, c * du, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(np.hypot(w, v), u, rtol=0, atol=1e-12)
+        assert v.max() > 0.99 * c * amp
 
 
 def test_rate_is_time_derivative_of_velocity(gust_fmu) -> None:
@@ -143,7 +151,7 @@ BAD = [
     ({"airspeed": -10.0, "amplitude": 5.0}, "'airspeed'"),
     ({"altitude": 19000.0}, "'altitude'"),
     ({"altitude": -10.0}, "'altitude'"),
-    ({"direction": 3}, "'direction'"),
+    ({"direction": 4}, "'direction'"),
     ({"H": float("nan")}, "'H'"),
     ({"station.x[4]": 50.0}, "'station.x[4]'"),
     ({"Fg": 0.0, "MLW": 300000.0}, "'MLW'"),

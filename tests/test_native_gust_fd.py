@@ -151,6 +151,7 @@ GUST_CASES = {
     "built H, F_g from the masses": {},
     "short gust, Fg": {"H": 9.0, "Fg": 0.9, "t_start": 0.3},
     "L = 2 H, lateral": {"L": 214.0, "direction": 2, "altitude": 3000.0},
+    "oblique (45°)": {"H": 30.0, "direction": 3},
     "explicit amplitude, any length": {"amplitude": 12.5, "allow_any_length": True, "H": 150.0, "t_start": 0.0},
     "stratosphere, other masses": {"altitude": 15000.0, "MLW": 60000.0, "MTOW": 78000.0, "MZFW": 58000.0,
                                    "Zmo": 12500.0, "airspeed": 230.0, "H": 45.0},
@@ -238,7 +239,7 @@ def test_the_exporter_rejects_bad_start_values_station_counts_and_versions(tmp_p
     drv = edge.driver(2)                                              # the payload holds any Int32
     with pytest.raises(FMICallException):
         drv.init()
-    assert "'direction' must be 1 (vertical) or 2 (lateral), got -2147483648" in drv.errors()[0]
+    assert "'direction' must be 1 (vertical), 2 (lateral) or 3 (oblique, 45 deg), got -2147483648" in drv.errors()[0]
     edge.close_all()
     monkeypatch.setattr(native_fmu, "c_compiler", lambda: None)
     with pytest.raises(native_fmu.NoCompilerError, match="no C compiler"):

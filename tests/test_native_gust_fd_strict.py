@@ -145,7 +145,7 @@ def test_gust_parameters_are_checked_as_the_pythonfmu_fmu_checks_them(gust, vers
     for start, text in (({"H": 120.0}, "'H' = 120 m must be in the CS-25 range [9, 107] m"),
                         ({"L": 60.0, "H": 20.0}, "'L' = 60 m conflicts with 'H' = 20 m"),
                         ({"L": -1.0}, "'L' must be finite and >= 0"),
-                        ({"direction": 3}, "'direction' must be 1 (vertical) or 2 (lateral), got 3"),
+                        ({"direction": 4}, "'direction' must be 1 (vertical), 2 (lateral) or 3 (oblique, 45 deg), got 4"),
                         ({"Fg": 1.5}, "'Fg' must be <= 1"),
                         ({"airspeed": 0.0}, "'airspeed' must be > 0"),
                         ({"station.x[3]": 11.0}, "'station.x[3]' = 11 m lies ahead of station.x[1]"),

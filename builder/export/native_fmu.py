@@ -52,7 +52,8 @@ from gustrom.core.block_variables import (GUST_GENERATOR_STATIONS, BlockVariable
 from gustrom.core.linear_model import LinearModel, ModelFileError
 from gustrom.core.signals import (AERO_ROM_SIGNALS, AERO_ROM_VARIABLES, COUPLED_ROM_VARIABLES, GAF_UNIT,
                                   INITIAL_PARAMETERS, MOTION_INPUTS, MOTION_RATES, SIGNALS, Signal,
-                                  added_mass_parameter, gust_inputs, station_parameter)
+                                  added_mass_parameter, gust_directions, gust_inputs,
+                                  station_parameter)
 
 from .fmi_common import (SI_UNITS, FmuExportError, UnitExponents, c_compiler, deterministic_zip, serialise_xml,
                          unit_definitions, zig_cc)
@@ -61,7 +62,8 @@ from .modal_form import modal_form
 RESOURCE_FILE = "gustrom.bin"          # GR_RESOURCE_FILE
 CONTAINER_VERSION = 1                  # GR_CONTAINER_VERSION
 _MAGIC = b"GUSTROM\x1a"
-_DIRECTIONS = {"vertical": 1, "lateral": 2}
+#: bit of each gust direction in the payload's direction field (1 gust.w, 2 gust.v, 3 both: w first)
+_DIRECTION_BITS = {"vertical": 1, "lateral": 2}
 LOG_CATEGORY = "logStatusError"        # GR_LOG_CATEGORY
 FMI_VERSIONS = (2, 3)
 PLATFORM_FOLDER = {2: "linux64", 3: "x86_64-linux"}
@@ -147,6 +149,11 @@ class Variable:
 # ---------------------------------------------------------------------------------------------
 # model, resource and token
 # ---------------------------------------------------------------------------------------------
+def direction_bits(direction: str) -> int:
+    """The payload's direction field of a ROM taking the gust directions ``direction`` (model info)."""
+    return sum(_DIRECTION_BITS[d] for d in gust_directions(direction))
+
+
 def block_signals(block: str, direction: str, n_stations: int) -> tuple[tuple[Signal, ...], tuple[Signal, ...],
                                                                         list[tuple[str, Signal]]]:
     """(inputs u, rate inputs, [(FMU output name, model output signal)]) of a ROM block."""
@@ -187,7 +194,7 @@ def resource_bytes(block: str, model: LinearModel) -> bytes:
     mf = modal_form(model)
     nb = len(mf.block_sizes)
     head = struct.pack("<8I", model.order, len(model.inputs), len(model.outputs), ns,
-                       _DIRECTIONS[model.info["direction"]], nb, mf.rank, 0)
+                       direction_bits(model.info["direction"]), nb, mf.rank, 0)
     sizes = struct.pack(f"<{nb + nb % 2}I", *mf.block_sizes, *([0] * (nb % 2)))
     extra = model.extras[BLOCKS[block].extra]
     arrays = (*mf.blocks(), mf.q, mf.r, mf.c, mf.d_xi, mf.d_rate, mf.b_rate, model.extras["station_x"],

@@ -14,7 +14,7 @@ increment, the six generalised forces and the monitoring-station load increments
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 from tqdm import tqdm
@@ -64,26 +64,38 @@ def stack_outputs(out: dict[str, np.ndarray]) -> np.ndarray:
 
 def simulate_fom(fom: FullOrderModel, t_end: float, dt: float, *, gust: TravellingGust | None = None,
                  direction: str = "vertical", w0: np.ndarray | None = None,
-                 progress: str | None = None) -> Trace:
-    """Linear FOM response to a travelling gust and/or an initial disturbance ``w0``."""
+                 progress: str | None = None, gusts: Mapping[str, TravellingGust] | None = None) -> Trace:
+    """Linear FOM response to a travelling gust and/or an initial disturbance ``w0``.
+
+    ``gust`` blows along ``direction``; ``gusts`` instead maps gust directions to the gusts that blow
+    along them at the same time (e.g. a gust from 45°: a vertical and a lateral component).
+    """
     if not (np.isfinite(dt) and dt > 0 and np.isfinite(t_end) and t_end > 0):
         raise ValueError(f"simulate_fom: need dt > 0 and t_end > 0 (got dt={dt}, t_end={t_end})")
+    if gust is not None and gusts is not None:
+        raise ValueError("simulate_fom: give gust (with direction) or gusts, not both")
+    fields = dict(gusts) if gusts is not None else ({direction: gust} if gust is not None else {})
     n_steps = int(round(t_end / dt))
     solver = fom.shifted(2.0 / dt)
     zero_u = np.zeros(fom.lattice.n_panels)
+    zero_w = np.zeros(fom.n)
 
-    def gust_at(t: float) -> tuple[np.ndarray, np.ndarray]:
-        return gust(t) if gust is not None else (zero_u, zero_u)
+    def gusts_at(t: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        return {d: g(t) for d, g in fields.items()}
 
     def forcing(t: float) -> np.ndarray:
-        u, du = gust_at(t)
-        return fom.gust_input(direction, u, du)
+        parts = [fom.gust_input(d, u, du) for d, (u, du) in gusts_at(t).items()]
+        return sum(parts[1:], parts[0]) if parts else fom.gust_input(direction, zero_u, zero_u)
 
     data = np.zeros((n_steps + 1, len(fom.signals)))
 
     def record(n: int, t: float, w: np.ndarray, b: np.ndarray) -> None:
-        u, du = gust_at(t)
-        data[n] = stack_outputs(fom.outputs(w, fom.apply(w) + b, direction, u, du))
+        at = list(gusts_at(t).items())
+        d0, (u0, du0) = at[0] if at else (direction, (zero_u, zero_u))
+        y = stack_outputs(fom.outputs(w, fom.apply(w) + b, d0, u0, du0))
+        for d, (u, du) in at[1:]:            # the other directions' direct feedthrough
+            y = y + stack_outputs(fom.outputs(zero_w, zero_w, d, u, du))
+        data[n] = y
 
     start = np.zeros(fom.n) if w0 is None else w0
     trapezoidal(fom.apply, solver.solve, dt, start, forcing, n_steps, record, progress)

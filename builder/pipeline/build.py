@@ -41,8 +41,9 @@ from gustrom.builder.reduction.aero_rom import build_aero_rom
 from gustrom.builder.aircraft.definition import Aircraft, load_aircraft
 from gustrom.builder.aircraft.toml_writer import to_toml
 from gustrom.builder.export.fmu_sets import FOLDERS
-from .cases import COMPARED, GUST_H, LINEAR_AMPLITUDE, CaseResult, compare, fixed_aircraft_case, fom_gust, \
-    gust_case, initial_pitch_case, rom_trace, station_front_time, station_gust, station_quantities
+from .cases import COMPARED, GUST_H, LATERAL_GUST_H, LINEAR_AMPLITUDE, OBLIQUE_GUST_H, CaseResult, compare, \
+    fixed_aircraft_case, fom_gust, gust_case, initial_pitch_case, rom_gust_inputs, rom_trace, station_front_time, \
+    station_quantities
 from gustrom.builder.fom.coupled import FullOrderModel, assemble
 from gustrom.builder.fom.solve_timing import lfd_solve_seconds
 from gustrom.builder.reduction.gust_stations import gust_stations
@@ -63,6 +64,8 @@ from .turbulence import analyse as analyse_turbulence, directions_of, write_spec
 CS25_FG = 0.95          # flight-profile alleviation factor of the paper's case (docs/design.md §9.2)
 INITIAL_T_FROM = 1.0    # s: the initial-disturbance case is compared from here on (cases.initial_pitch_case)
 MIN_STEPS = 10          # time steps a run must hold at least
+#: the gust directions every ROM of a build takes (inputs gust.w[i], then gust.v[i]; docs/design.md §6.1)
+ROM_DIRECTIONS = ("vertical", "lateral")
 #: tqdm format of the stage bars: the current stage in the description, no ETA (stages differ by 100×)
 STAGE_BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}]"
 T = TypeVar("T")
@@ -186,9 +189,11 @@ class Builder:
             (self.tmp / "reference").mkdir()
             fom = self.stage("assemble", lambda: assemble(aircraft))
             idn = self.stage("identify", lambda: identify(fom, self.o.variant))
-            pod_basis = self.stage("pod", lambda: pod(fom, self.o.n_snapshots, self.o.k_max, kind=self.o.pod_kind))
+            pod_basis = self.stage("pod", lambda: pod(fom, self.o.n_snapshots, self.o.k_max, kind=self.o.pod_kind,
+                                                      direction=ROM_DIRECTIONS))
             fixed_pod = pod_basis if self.o.pod_kind == "fixed" else \
-                self.stage("pod_fixed", lambda: pod(fom, self.o.n_snapshots, self.o.k_max, kind="fixed"))
+                self.stage("pod_fixed", lambda: pod(fom, self.o.n_snapshots, self.o.k_max, kind="fixed",
+                                                    direction=ROM_DIRECTIONS))
             roms = self.stage("rom", lambda: self.make_roms(fom, idn, pod_basis, fixed_pod))
             self.stage("cases", lambda: self.run_cases(fom, roms))
             self.stage("turbulence", lambda: self.run_turbulence(fom, roms["combined"]))
@@ -211,9 +216,9 @@ class Builder:
     def make_roms(self, fom: FullOrderModel, idn: Identification, pod_basis: PODBasis,
                   fixed_pod: PODBasis) -> dict[str, ReducedModel]:
         st, N = gust_stations(fom, self.o.station_spacing)
-        return {"combined": build_rom(fom, "combined", idn, pod_basis, N, st),
-                "emd": build_rom(fom, "emd", idn, None, N, st),
-                "pod": build_rom(fom, "pod", None, fixed_pod, N, st)}
+        return {"combined": build_rom(fom, "combined", idn, pod_basis, N, st, ROM_DIRECTIONS),
+                "emd": build_rom(fom, "emd", idn, None, N, st, ROM_DIRECTIONS),
+                "pod": build_rom(fom, "pod", None, fixed_pod, N, st, ROM_DIRECTIONS)}
 
     def run_cases(self, fom: FullOrderModel, roms: dict[str, ReducedModel]) -> None:
         free = {k: roms[k] for k in ("combined", "emd")}
@@ -221,6 +226,9 @@ class Builder:
         self.cases.append(initial_pitch_case(fom, free, 0.01, o.t_initial, o.dt))
         for H in GUST_H:
             self.cases.append(gust_case(fom, free, H, o.t_gust, o.dt))
+        for H in LATERAL_GUST_H:
+            self.cases.append(gust_case(fom, free, H, o.t_gust, o.dt, direction="lateral"))
+        self.cases.append(gust_case(fom, free, OBLIQUE_GUST_H, o.t_gust, o.dt, direction="oblique"))
         self.cases.append(fixed_aircraft_case(fom, roms["pod"], 58.0, o.t_gust, o.dt))
         if o.nonlinear:
             self.cases.append(self.design_gust_case(fom, roms["combined"]))
@@ -233,7 +241,7 @@ class Builder:
         amp = design_gust_velocity_tas(H, CS25_FG, fom.aircraft.flight.altitude)
         nl = simulate_nonlinear(fom, self.o.t_gust, self.o.dt, gust=fom_gust(fom, H, amp), progress="FOM nonlinear design gust")
         lin = simulate_fom(fom, self.o.t_gust, self.o.dt, gust=fom_gust(fom, H, amp), progress="FOM linear design gust")
-        g, gd = station_gust(fom, rom.station_x, H, amp, nl.time)
+        g, gd = rom_gust_inputs(fom, rom, H, "vertical", amp, nl.time)
         res = CaseResult("design_gust_H58", f"CS-25 design gust H = 58 m, U_ds = {amp:.2f} m/s TAS "
                          f"({100 * amp / fom.speed:.2f} % of U)", "nonlinear", nl, H=H, amplitude=amp,
                          gust_front_s=station_front_time(fom, rom.station_x))
@@ -263,7 +271,7 @@ class Builder:
         simulate_fom(fom, self.o.t_gust, self.o.dt, gust=fom_gust(fom, 58.0, LINEAR_AMPLITUDE * fom.speed))
         fom_s = time.perf_counter() - t
         rom = roms["combined"]
-        g, gd = station_gust(fom, rom.station_x, 58.0, LINEAR_AMPLITUDE * fom.speed, gust.reference.time)
+        g, gd = rom_gust_inputs(fom, rom, 58.0, "vertical", LINEAR_AMPLITUDE * fom.speed, gust.reference.time)
         t = time.perf_counter()
         rom.simulate(g, gd, self.o.dt)
         rom_s = time.perf_counter() - t
@@ -319,7 +327,8 @@ class Builder:
         st = roms["combined"].station_x
         x = fom.gust_points_stability()[:, 0]
         from gustrom.builder.reduction.gust_stations import interpolation_matrix
-        build_aero_rom(fom, idn, pod_basis, interpolation_matrix(x, st), st).save(self.tmp / "rom" / "rom_aero.npz")
+        build_aero_rom(fom, idn, pod_basis, interpolation_matrix(x, st), st, ROM_DIRECTIONS).save(
+            self.tmp / "rom" / "rom_aero.npz")
 
     def write_ssp(self, tmp: Path, case_name: str = "gust_H58") -> None:
         """OUT/system.ssp: the split system parameterised for ``case_name`` (its gust, duration and step)."""
@@ -343,7 +352,8 @@ class Builder:
         for c in self.cases:
             c.reference.write_csv(tmp / "reference" / f"{c.name}.csv")
             entry = CaseEntry(name=c.name, title=c.title, kind=c.kind, reference=f"reference/{c.name}.csv",
-                              H_m=c.H, amplitude_m_s=c.amplitude, gust_front_s=c.gust_front_s, initial=c.initial)
+                              H_m=c.H, amplitude_m_s=c.amplitude, gust_front_s=c.gust_front_s, initial=c.initial,
+                              direction=c.direction)
             for v, tr in c.roms.items():
                 tr.write_csv(tmp / "rom" / "traces" / f"{c.name}_{v}.csv")
                 entry.roms[v] = f"rom/traces/{c.name}_{v}.csv"

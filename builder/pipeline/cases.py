@@ -1,13 +1,14 @@
 """Validation cases: the FOM reference runs and the ROM runs they are compared with (paper Figs. 6–11).
 
-Each case drives the FOM and the ROMs with the same input — a travelling '1-cos' vertical
-gust sampled at the collocation points (FOM) or at the gust stations (ROM), or an initial
-pitch disturbance — and compares load outputs by
+Each case drives the FOM and the ROMs with the same input — a travelling '1-cos' gust
+(vertical, lateral, or from 45° with both components at once) sampled at the collocation points
+(FOM) or at the gust stations (ROM), or an initial pitch disturbance — and compares load outputs by
 
     peak_rel_error = |max|y_ROM| − max|y_FOM|| / max|y_FOM|,
     nrmse          = RMS(y_ROM − y_FOM) / max|y_FOM|,
 
-both against the tolerance of the case (1 %) — for the integrated loads (:data:`COMPARED`) and
+both against the tolerance of the case (1 %) — for the integrated loads and rates of the gust's
+directions (:data:`COMPARED_BY_DIRECTION`: F_z, M_y, Δn_z vertical; φ̇, ψ̇, F_y, M_x, M_z lateral) and
 for every monitoring-station load component (:func:`station_quantities`; the components that
 vanish by symmetry, such as the fin's side force, bending and torque in a vertical gust, sit
 at round-off and are left out) — and the peak-time shift
@@ -28,11 +29,20 @@ from gustrom.builder.fom.gust_field import TravellingGust, one_minus_cosine
 from gustrom.builder.reduction.rom import ReducedModel
 from gustrom.builder.fom.time_domain import simulate_aero, simulate_fom, trace_of
 from gustrom.core.atmosphere import G0
+from gustrom.core.gust import DIRECTION_COMPONENTS, UP_GUST_SIGN
+from gustrom.core.signals import gust_directions
 from gustrom.core.trace import Trace
 
 GUST_H = (9.0, 30.0, 58.0, 80.0, 107.0)
+LATERAL_GUST_H = (9.0, 30.0, 58.0, 107.0)   #: the lateral gusts (issue 13)
+OBLIQUE_GUST_H = 58.0                       #: the gust from 45° (vertical and lateral at once)
 LINEAR_AMPLITUDE = 1e-4          # of U∞ (0.01 %)
 COMPARED = ("Fz", "My", "load_factor")
+#: the integrated loads and rates compared for a gust component of each direction
+COMPARED_BY_DIRECTION = {"vertical": COMPARED, "lateral": ("phi_dot", "psi_dot", "Fy", "Mx", "Mz")}
+#: case name prefix and title prefix of a gust direction
+CASE_PREFIX = {"vertical": "", "lateral": "lateral_", "oblique": "oblique_"}
+DIRECTION_TITLE = {"vertical": "", "lateral": "lateral ", "oblique": "45° (vertical and lateral) "}
 TOLERANCE = 0.01
 STATION_ROUND_OFF = 1e-6   #: of the largest station peak of the same unit: below it a component is a symmetry zero
 
@@ -52,6 +62,7 @@ class CaseResult:
     amplitude: float | None = None
     gust_front_s: float | None = None      # time the gust front reaches the most forward gust station
     initial: dict[str, float] = field(default_factory=dict)   # initial displacement χ₀ by name (m, rad)
+    direction: str = "vertical"            # gust direction (gustrom.core.gust.DIRECTION_COMPONENTS)
 
 
 def error_metrics(time: np.ndarray, ref: np.ndarray, val: np.ndarray) -> dict[str, float]:
@@ -110,9 +121,10 @@ def rom_trace(rom: ReducedModel, time: np.ndarray, g: np.ndarray, g_dot: np.ndar
 
 
 def station_gust(fom: FullOrderModel, station_x: np.ndarray, H: float, amplitude: float,
-                 time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The FOM's travelling gust sampled at the gust stations ``station_x`` (same front timing)."""
-    gust = TravellingGust(one_minus_cosine(H, amplitude), station_x, fom.speed,
+                 time: np.ndarray, upward: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The FOM's travelling gust sampled at the gust stations ``station_x`` (same front timing); ``upward``
+    as in :func:`~gustrom.builder.fom.gust_field.one_minus_cosine` (w = −U), else the component is +U."""
+    gust = TravellingGust(one_minus_cosine(H, amplitude, upward), station_x, fom.speed,
                           t_start=station_front_time(fom, station_x))
     vals = [gust(t) for t in time]
     return np.array([v[0] for v in vals]), np.array([v[1] for v in vals])
@@ -123,23 +135,58 @@ def station_front_time(fom: FullOrderModel, station_x: np.ndarray) -> float:
     return float((fom.gust_points_stability()[:, 0].max() - np.max(station_x)) / fom.speed)
 
 
-def fom_gust(fom: FullOrderModel, H: float, amplitude: float) -> TravellingGust:
-    """The travelling '1-cos' up-gust at the FOM's collocation points, front at the nose at t = 0."""
-    return TravellingGust(one_minus_cosine(H, amplitude), fom.gust_points_stability()[:, 0], fom.speed)
+def fom_gust(fom: FullOrderModel, H: float, amplitude: float, upward: bool = True) -> TravellingGust:
+    """The travelling '1-cos' gust (an up-gust, or +U with ``upward`` False) at the FOM's collocation points,
+    front at the nose at t = 0."""
+    return TravellingGust(one_minus_cosine(H, amplitude, upward), fom.gust_points_stability()[:, 0], fom.speed)
+
+
+def gust_components(direction: str, amplitude: float) -> dict[str, float]:
+    """The FOM/ROM gust directions of a case's gust and the velocity of each, U_ds split by
+    :data:`gustrom.core.gust.DIRECTION_COMPONENTS` (vertical: as an up-gust; lateral: toward +y)."""
+    if direction not in DIRECTION_COMPONENTS:
+        raise ValueError(f"gust direction must be one of {sorted(DIRECTION_COMPONENTS)} (got {direction!r})")
+    w, v = DIRECTION_COMPONENTS[direction]
+    parts = {"vertical": w / UP_GUST_SIGN * amplitude, "lateral": v * amplitude}
+    return {d: a for d, a in parts.items() if a != 0.0}
+
+
+def fom_gusts(fom: FullOrderModel, H: float, direction: str, amplitude: float) -> dict[str, TravellingGust]:
+    """The FOM's gusts of each component of a '1-cos' gust of ``direction`` (:func:`gust_components`)."""
+    return {d: fom_gust(fom, H, a, upward=d == "vertical") for d, a in gust_components(direction, amplitude).items()}
+
+
+def rom_gust_inputs(fom: FullOrderModel, rom: ReducedModel, H: float, direction: str, amplitude: float,
+                    time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ROM's gust inputs (n_t, m) and rates for a '1-cos' gust of ``direction``: each component at the
+    stations (:func:`station_gust`), zero for the ROM's other gust directions; ValueError if the ROM lacks one."""
+    parts = gust_components(direction, amplitude)
+    have = gust_directions(rom.model.info["direction"])
+    missing = sorted(set(parts) - set(have))
+    if missing:
+        raise ValueError(f"the {rom.variant} ROM takes {'+'.join(have)} gusts, not {'+'.join(missing)}")
+    zero = np.zeros((time.size, rom.station_x.size))
+    pairs = [station_gust(fom, rom.station_x, H, parts[d], time, d == "vertical")
+             if d in parts else (zero, zero) for d in have]
+    return np.hstack([p[0] for p in pairs]), np.hstack([p[1] for p in pairs])
 
 
 def gust_case(fom: FullOrderModel, roms: dict[str, ReducedModel], H: float, t_end: float, dt: float,
-              amplitude_fraction: float = LINEAR_AMPLITUDE) -> CaseResult:
-    """Free aircraft, vertical '1-cos' gust of gradient H, linear amplitude."""
+              amplitude_fraction: float = LINEAR_AMPLITUDE, direction: str = "vertical") -> CaseResult:
+    """Free aircraft, '1-cos' gust of gradient H from ``direction`` (vertical, lateral or oblique, 45° between
+    them: :data:`gustrom.core.gust.DIRECTION_COMPONENTS`), linear amplitude; one FOM run with every
+    component at once, compared on the loads of each component's direction (:data:`COMPARED_BY_DIRECTION`)."""
     amp = amplitude_fraction * fom.speed
-    ref = simulate_fom(fom, t_end, dt, gust=fom_gust(fom, H, amp), progress=f"FOM gust H={H:g} m")
-    name = f"gust_H{H:g}"
-    res = CaseResult(name, f"'1-cos' gust, H = {H:g} m (L = {2 * H:g} m), {100 * amplitude_fraction:g} % of U", "gust",
-                     ref, H=H, amplitude=amp,
-                     gust_front_s=station_front_time(fom, next(iter(roms.values())).station_x))
-    quantities = COMPARED + station_quantities(fom, ref)
+    gusts = fom_gusts(fom, H, direction, amp)
+    ref = simulate_fom(fom, t_end, dt, gusts=gusts, progress=f"FOM {direction} gust H={H:g} m")
+    name = CASE_PREFIX[direction] + f"gust_H{H:g}"
+    res = CaseResult(name, f"{DIRECTION_TITLE[direction]}'1-cos' gust, H = {H:g} m (L = {2 * H:g} m), "
+                     f"{100 * amplitude_fraction:g} % of U", "gust", ref, H=H, amplitude=amp,
+                     gust_front_s=station_front_time(fom, next(iter(roms.values())).station_x), direction=direction)
+    compared = tuple(q for d in gusts for q in COMPARED_BY_DIRECTION[d])
+    quantities = compared + station_quantities(fom, ref)
     for variant, rom in roms.items():
-        g, gd = station_gust(fom, rom.station_x, H, amp, ref.time)
+        g, gd = rom_gust_inputs(fom, rom, H, direction, amp, ref.time)
         res.roms[variant] = rom_trace(rom, ref.time, g, gd)
         res.rows += compare(name, ref, res.roms[variant], variant, quantities)
     return res
@@ -154,7 +201,7 @@ def initial_pitch_case(fom: FullOrderModel, roms: dict[str, ReducedModel], theta
     ref = simulate_fom(fom, t_end, dt, w0=w0, progress="FOM pitch disturbance")
     res = CaseResult("initial_pitch", f"initial pitch disturbance {theta_deg:g} deg", "initial", ref,
                      initial={"theta": float(chi[4])})
-    zero = np.zeros((ref.time.size, next(iter(roms.values())).station_x.size))
+    zero = np.zeros((ref.time.size, len(next(iter(roms.values())).model.inputs)))
     quantities = ("theta", "theta_dot") + COMPARED + station_quantities(fom, ref, t_from)
     for variant, rom in roms.items():
         res.roms[variant] = rom_trace(rom, ref.time, zero, zero, rom.initial_state(w0))
@@ -178,7 +225,7 @@ def fixed_aircraft_case(fom: FullOrderModel, rom: ReducedModel, H: float, t_end:
     ref = trace_of(time, data, fom.signals)
     name = f"fixed_gust_H{H:g}"
     res = CaseResult(name, f"fixed aircraft, '1-cos' gust H = {H:g} m", "fixed", ref, H=H, amplitude=amp)
-    g, gd = station_gust(fom, rom.station_x, H, amp, time)
+    g, gd = rom_gust_inputs(fom, rom, H, "vertical", amp, time)
     res.roms["pod"] = rom_trace(rom, time, g, gd)
     res.rows += compare(name, ref, res.roms["pod"], "pod", ("Fz", "My", "CL", "Cm") + station_quantities(fom, ref))
     return res

@@ -360,6 +360,7 @@ class CaseEntry:
     amplitude_m_s: float | None = None
     gust_front_s: float | None = None
     initial: dict[str, float] = field(default_factory=dict)
+    direction: str = "vertical"                   # gust direction: vertical, lateral or oblique (45°)
 
 
 @dataclass(kw_only=True)

@@ -33,6 +33,8 @@ M_add = −D_ȧ S (ȧ = S ν̇), the body-fixed trimmed loads, gravity and the t
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import scipy.linalg as la
 
@@ -40,7 +42,8 @@ from gustrom.builder.fom.coupled import FullOrderModel
 from gustrom.core.frames import added_mass
 from gustrom.core.frequency import angular_frequency
 from gustrom.core.linear_model import LinearModel
-from gustrom.core.signals import AERO_ROM_SIGNALS, MOTION_INPUTS, MOTION_RATES, gust_inputs, station_signals
+from gustrom.core.signals import AERO_ROM_SIGNALS, MOTION_INPUTS, MOTION_RATES, direction_label, gust_directions, \
+    gust_inputs, station_signals
 
 from .identification import Identification
 from .pod import N_SNAPSHOTS, PODBasis, snapshot_frequencies
@@ -51,11 +54,11 @@ MOTION_POD_TOLERANCE = 1e-4      #: relative singular-value cut of the motion PO
 
 
 def build_aero_rom(fom: FullOrderModel, idn: Identification, pod_basis: PODBasis, N: np.ndarray,
-                   station_x: np.ndarray, direction: str = "vertical") -> LinearModel:
+                   station_x: np.ndarray, direction: str | Sequence[str] = "vertical") -> LinearModel:
     """The fluid model projected on the fluid parts of the combined basis (module docstring).
 
-    Inputs: the motion a (``motion.dV``, ``motion.omega``) and the gust g at the stations, with
-    their rates; extras ``station_x`` and ``added_mass`` (M_add for the 6-DOF block).
+    Inputs: the motion a (``motion.dV``, ``motion.omega``) and the gust g at the stations in each
+    direction of ``direction`` (all ``gust.w[i]``, then all ``gust.v[i]``), with their rates; extras ``station_x`` and ``added_mass`` (M_add for the 6-DOF block).
     """
     v_emd, _, _ = emd_real_basis(idn)
     nf = fom.n_fluid
@@ -63,15 +66,16 @@ def build_aero_rom(fom: FullOrderModel, idn: Identification, pod_basis: PODBasis
     aero = fom.aero
     rows = aero.load_rows
     P = la.block_diag(output_map(fom), np.eye(rows.C_w.shape[0] - 6))    # the stations' rows as they are
-    B = np.hstack([V.T @ aero.B_a, V.T @ aero.gust_input(direction, N)])
-    D = np.hstack([P @ rows.D_a, P @ (rows.D_g[direction] @ N)])
-    D_rate = np.hstack([np.zeros((P.shape[0], 6)), P @ (rows.D_gdot[direction] @ N)])
-    values, rates = gust_inputs(direction, N.shape[1])
+    directions = gust_directions(direction)
+    B = np.hstack([V.T @ aero.B_a, *(V.T @ aero.gust_input(d, N) for d in directions)])
+    D = np.hstack([P @ rows.D_a, *(P @ (rows.D_g[d] @ N) for d in directions)])
+    D_rate = np.hstack([np.zeros((P.shape[0], 6)), *(P @ (rows.D_gdot[d] @ N) for d in directions)])
+    values, rates = gust_inputs(directions, N.shape[1])
     outputs = AERO_ROM_SIGNALS + station_signals([(st.name, st.axes) for st in fom.stations], aerodynamic_only=True)
     return LinearModel(V.T @ aero.apply_ff(V), B, np.zeros_like(B), P @ (rows.C_w @ V), D, D_rate,
                        MOTION_INPUTS + values, MOTION_RATES + rates, outputs,
                        extras={"station_x": station_x, "added_mass": added_mass(aero.D_adot)},
-                       info={"direction": direction})
+                       info={"direction": direction_label(directions)})
 
 
 def motion_modes(fom: FullOrderModel, n_snapshots: int = MOTION_SNAPSHOTS,

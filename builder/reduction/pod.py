@@ -26,6 +26,7 @@ so its state between the snapshot frequencies needs denser sampling: m = 40 is t
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,7 @@ import scipy.linalg as la
 
 from gustrom.builder.fom.coupled import FullOrderModel
 from gustrom.core.frequency import angular_frequency
+from gustrom.core.signals import direction_label, gust_directions
 
 N_SNAPSHOTS = 40
 K_MAX = 2.0
@@ -49,6 +51,7 @@ class PODBasis:
     k: np.ndarray              # snapshot reduced frequencies
     lfd_solves: int
     kind: str = "coupled"
+    direction: str = "vertical"   # the gust directions of the snapshots (:func:`direction_label`)
 
     @property
     def energy_fraction(self) -> np.ndarray:
@@ -90,16 +93,20 @@ def gust_snapshots(fom: FullOrderModel, k: np.ndarray, kind: str = "coupled",
 
 
 def pod(fom: FullOrderModel, n_snapshots: int = N_SNAPSHOTS, k_max: float = K_MAX, n_modes: int | None = None,
-        kind: str = "coupled", exponent: float = SPACING_EXPONENT, direction: str = "vertical") -> PODBasis:
-    """POD basis from ``n_snapshots`` gust LFD responses on [0, k_max]; 2·n_snapshots − 1 modes at most."""
+        kind: str = "coupled", exponent: float = SPACING_EXPONENT,
+        direction: str | Sequence[str] = "vertical") -> PODBasis:
+    """POD basis from ``n_snapshots`` gust LFD responses on [0, k_max] in each gust direction of ``direction``
+    (:func:`gust_directions`; the snapshots of all directions in one SVD); (2·n_snapshots − 1) modes per
+    direction at most."""
     if n_snapshots < 2 or not np.isfinite(k_max) or k_max <= 0:
         raise ValueError(f"POD needs n_snapshots >= 2 and k_max > 0 (got {n_snapshots}, {k_max})")
     k = snapshot_frequencies(n_snapshots, k_max, exponent)
     count = fom.aero.solve_count
     before = count["solves"] + count["adjoint_solves"]
-    snaps = gust_snapshots(fom, k, kind, direction)
+    snaps = np.hstack([gust_snapshots(fom, k, kind, d) for d in gust_directions(direction)])
     real = np.hstack([snaps.real, snaps.imag])
     u, s, _ = la.svd(real, full_matrices=False)
     keep = s > s[0] * 1e-13                                # the zero Im of the k = 0 snapshot
     r = int(np.sum(keep)) if n_modes is None else min(n_modes, int(np.sum(keep)))
-    return PODBasis(u[:, :r], s[keep], k, count["solves"] + count["adjoint_solves"] - before, kind)
+    return PODBasis(u[:, :r], s[keep], k, count["solves"] + count["adjoint_solves"] - before, kind,
+                    direction_label(direction))

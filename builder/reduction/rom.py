@@ -21,6 +21,7 @@ The model is a :class:`gustrom.core.linear_model.LinearModel` (its time stepping
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,7 @@ import scipy.linalg as la
 from gustrom.builder.fom.coupled import FullOrderModel
 from gustrom.builder.fom.time_domain import stack_outputs
 from gustrom.core.linear_model import LinearModel
-from gustrom.core.signals import gust_inputs
+from gustrom.core.signals import direction_label, gust_directions, gust_inputs
 from gustrom.core.trace import Trace
 
 from .gust_stations import DEFAULT_SPACING, gust_stations
@@ -112,30 +113,36 @@ def oblique_initial_state(V: np.ndarray, W: np.ndarray, labels: tuple[str, ...],
 
 
 def project(fom: FullOrderModel, V: np.ndarray, W: np.ndarray, N: np.ndarray, station_x: np.ndarray,
-            variant: str, labels: list[str], direction: str = "vertical") -> ReducedModel:
-    """Petrov–Galerkin projection of the FOM on (V, W) with the gust stations' interpolation N."""
+            variant: str, labels: list[str], direction: str | Sequence[str] = "vertical") -> ReducedModel:
+    """Petrov–Galerkin projection of the FOM on (V, W) with the gust stations' interpolation N.
+
+    ``direction`` names the gust directions the ROM takes (:func:`gust_directions`): the inputs are
+    the stations' velocities of each direction in turn (all ``gust.w[i]``, then all ``gust.v[i]``).
+    """
+    directions = gust_directions(direction)
     E = W.T @ V
     A_hat = np.linalg.solve(E, W.T @ fom.apply(V))
     zeros = np.zeros_like(N)
-    B = np.linalg.solve(E, W.T @ fom.gust_input(direction, N, zeros))
-    B_rate = np.linalg.solve(E, W.T @ fom.gust_input(direction, zeros, N))
+    B = np.linalg.solve(E, W.T @ np.hstack([fom.gust_input(d, N, zeros) for d in directions]))
+    B_rate = np.linalg.solve(E, W.T @ np.hstack([fom.gust_input(d, zeros, N) for d in directions]))
     n = fom.n
     z0 = np.zeros((n, V.shape[1]))
+    zn = np.zeros((n, N.shape[1]))
     # y = Cz z + Cd ż + Du g + Dd ġ, with ż = A z + B g + B′ ġ
     cz = stack_outputs(fom.outputs(V, z0))
     cd = stack_outputs(fom.outputs(z0, V))
-    du = stack_outputs(fom.outputs(np.zeros((n, N.shape[1])), np.zeros((n, N.shape[1])), direction, N, zeros))
-    dd = stack_outputs(fom.outputs(np.zeros((n, N.shape[1])), np.zeros((n, N.shape[1])), direction, zeros, N))
-    values, rates = gust_inputs(direction, N.shape[1])
+    du = np.hstack([stack_outputs(fom.outputs(zn, zn, d, N, zeros)) for d in directions])
+    dd = np.hstack([stack_outputs(fom.outputs(zn, zn, d, zeros, N)) for d in directions])
+    values, rates = gust_inputs(directions, N.shape[1])
     initial_map = oblique_initial_state(V, W, tuple(labels), fom.rigid_displacement_state(np.eye(6)))
     model = LinearModel(A_hat, B, B_rate, cz + cd @ A_hat, du + cd @ B, dd + cd @ B_rate, values, rates,
                         fom.signals, tuple(labels), extras={"station_x": station_x, "initial_map": initial_map},
-                        info={"direction": direction, "variant": variant})
+                        info={"direction": direction_label(directions), "variant": variant})
     return ReducedModel(variant, V, W, model)
 
 
 def build_rom(fom: FullOrderModel, variant: str, idn: Identification | None, pod_basis: PODBasis | None,
-              N: np.ndarray, station_x: np.ndarray, direction: str = "vertical") -> ReducedModel:
+              N: np.ndarray, station_x: np.ndarray, direction: str | Sequence[str] = "vertical") -> ReducedModel:
     """ROM of the given variant (module docstring)."""
     if variant not in VARIANTS:
         raise ValueError(f"ROM variant must be one of {VARIANTS} (got '{variant}')")
@@ -156,7 +163,7 @@ def build_rom(fom: FullOrderModel, variant: str, idn: Identification | None, pod
 
 def reduce(fom: FullOrderModel, identification: Identification | None, pod_basis: PODBasis | None,
            variant: str = "combined", station_spacing: float = DEFAULT_SPACING,
-           direction: str = "vertical") -> ReducedModel:
+           direction: str | Sequence[str] = "vertical") -> ReducedModel:
     """The ROM of ``variant`` with gust stations at most ``station_spacing`` (m) apart (docs/design.md §6)."""
     station_x, N = gust_stations(fom, station_spacing)
     return build_rom(fom, variant, identification, pod_basis, N, station_x, direction)

@@ -11,7 +11,9 @@
  *   R1 = MLW / MTOW,  R2 = MZFW / MTOW.
  *
  * Outputs: gust.U_ds, gust.H, and per station gust.w = -U, gust.w_dot (direction 1, vertical) or
- * gust.v = +U, gust.v_dot (direction 2, lateral); the other pair 0. They are a function of the
+ * gust.v = +U, gust.v_dot (direction 2, lateral), the other pair 0, or both pairs, from 45 deg:
+ * gust.w = -U / sqrt(2), gust.v = +U / sqrt(2) and their rates (direction 3, oblique;
+ * gustrom.core.gust.DIRECTION_COMPONENTS). They are a function of the
  * parameters and the time only, evaluated at the start time and at the end of every step.
  *
  * Besides the checks of the Python slave, every gust arrival time t_i must lie within
@@ -32,6 +34,7 @@
 #define H_MAX 107.0
 #define H_L_RTOL 1e-12           /* an explicit H equal to L / 2 within this counts as equal */
 #define UP_GUST_SIGN (-1.0)      /* w = -U: an up-gust in z-down axes */
+#define SQRT_HALF 0.70710678118654752440   /* cos 45 deg = sin 45 deg: the oblique gust's split */
 #define Z_MO_LIMIT 76200.0       /* m: Z_mo at which F_gz reaches 0 */
 
 /* ISA (gustrom/core/atmosphere.py, ISO 2533) */
@@ -167,8 +170,8 @@ static int prepare(Gust *g, GrMsg *msg)
         gr_msg(msg, "'airspeed' must be > 0, got %.17g m/s", p[AIRSPEED]);
         return 0;
     }
-    if (p[DIRECTION] != 1.0 && p[DIRECTION] != 2.0) {
-        gr_msg(msg, "'direction' must be 1 (vertical) or 2 (lateral), got %.17g", p[DIRECTION]);
+    if (p[DIRECTION] != 1.0 && p[DIRECTION] != 2.0 && p[DIRECTION] != 3.0) {
+        gr_msg(msg, "'direction' must be 1 (vertical), 2 (lateral) or 3 (oblique, 45 deg), got %.17g", p[DIRECTION]);
         return 0;
     }
     if (p[FG] > 1.0) {
@@ -211,7 +214,9 @@ static void evaluate(const Gust *g, double t, double *out)
     const double *p = g->v.value, *x = p + STATION;
     const double h = g->h, u_ds = g->u_ds, speed = p[AIRSPEED];
     const uint32_t n = g->v.n_stations;
-    const int vertical = p[DIRECTION] == 1.0;
+    /* (w, v) per unit U of directions 1, 2, 3 */
+    static const double W_OF[3] = {UP_GUST_SIGN, 0.0, UP_GUST_SIGN * SQRT_HALF}, V_OF[3] = {0.0, 1.0, SQRT_HALF};
+    const double cw = W_OF[(int)p[DIRECTION] - 1], cv = V_OF[(int)p[DIRECTION] - 1];
     double *w = out + 2, *w_dot = w + n, *v = w_dot + n, *v_dot = v + n;
     uint32_t i;
     out[0] = u_ds;
@@ -224,15 +229,10 @@ static void evaluate(const Gust *g, double t, double *out)
             u = 0.5 * u_ds * (1.0 - cos(arg));
             du = 0.5 * u_ds * (GR_PI / h) * sin(arg) * speed;
         }
-        if (vertical) {          /* 0.0 + keeps +0.0 outside the gust */
-            w[i] = 0.0 + UP_GUST_SIGN * u;
-            w_dot[i] = 0.0 + UP_GUST_SIGN * du;
-            v[i] = v_dot[i] = 0.0;
-        } else {
-            w[i] = w_dot[i] = 0.0;
-            v[i] = u;
-            v_dot[i] = du;
-        }
+        w[i] = 0.0 + cw * u;     /* 0.0 + keeps +0.0 outside the gust */
+        w_dot[i] = 0.0 + cw * du;
+        v[i] = 0.0 + cv * u;
+        v_dot[i] = 0.0 + cv * du;
     }
 }
 

@@ -22,15 +22,18 @@
  * S = T^-1 B'.
  *
  * Payload of the resource container (little-endian):
- *   uint32 r, m, p, n_stations, direction (1 vertical: gust.w, 2 lateral: gust.v), nb, q, 0,
+ *   uint32 r, m, p, n_stations, directions (bits: 1 vertical gust.w, 2 lateral gust.v; 3 both, gust.w first),
+ *   nb, q, 0,
  *   uint32 k_1 ... k_nb (and a 0 if nb is odd),
  *   float64 the blocks of Lambda (k_b x k_b each), Q (r x q), R (q x m), C_z (p x r), D_xi (p x m),
  *   D' (p x m), S (r x m), row-major, station_x (n_stations), then initial_map_z (r x 6,
  *   CoupledGustROM) or added_mass (6 x 6, GustROM)
- * with m = n_stations (CoupledGustROM) or 6 + n_stations (GustROM), p = 27 or 14.
+ * with m = d n_stations (CoupledGustROM) or 6 + d n_stations (GustROM), d the number of directions (1 or 2),
+ * p = 27 or 14.
  *
  * Value references: station.x[1..n] from 1, then initial.x ... initial.psi (parameters) or
- * added_mass[i,j] (calculated parameters, row by row), then the inputs u and their rates u',
+ * added_mass[i,j] (calculated parameters, row by row), then the inputs u (motion, then all gust.w[i], then all
+ * gust.v[i]) and their rates u' in the same order,
  * then the outputs, in the order of gustrom.core.signals.
  */
 #include <float.h>
@@ -133,12 +136,15 @@ static void destroy(void *model)
     free(rom);
 }
 
-static void name_variables(Rom *rom, unsigned direction)
+/* The gust base names of the directions (bits of the payload's direction field) and their number. */
+static const char *const GUST_BASES[2] = {"gust.w", "gust.v"};
+static size_t direction_count(size_t directions) { return (directions & 1u) + ((directions >> 1) & 1u); }
+
+static void name_variables(Rom *rom, size_t directions)
 {
     const Variant *w = rom->variant;
-    const char *gust = direction == 1 ? "gust.w" : "gust.v";
     GrVariable *var = rom->vars;
-    size_t i, j;
+    size_t i, j, d;
     for (i = 0; i < rom->ns; i++)
         var = gr_define(var, GR_REAL, GR_CALCULATED_PARAMETER, GR_FIXED, "station.x[%d]", (int)i + 1);
     for (i = 0; i < w->n_extra; i++) {
@@ -151,8 +157,10 @@ static void name_variables(Rom *rom, unsigned direction)
     for (j = 0; j < 2; j++) {             /* u, then u' */
         for (i = 0; i < w->n_motion; i++)
             var = gr_define(var, GR_REAL, GR_INPUT, GR_CONTINUOUS, "%s", j ? MOTION_RATES[i] : MOTION_INPUTS[i]);
-        for (i = 0; i < rom->ns; i++)
-            var = gr_define(var, GR_REAL, GR_INPUT, GR_CONTINUOUS, j ? "%s_dot[%d]" : "%s[%d]", gust, (int)i + 1);
+        for (d = 0; d < 2; d++)
+            for (i = 0; (directions >> d & 1u) && i < rom->ns; i++)
+                var = gr_define(var, GR_REAL, GR_INPUT, GR_CONTINUOUS, j ? "%s_dot[%d]" : "%s[%d]", GUST_BASES[d],
+                                (int)i + 1);
     }
     for (i = 0; i < rom->p; i++)
         var = gr_define(var, GR_REAL, GR_OUTPUT, GR_CONTINUOUS, "%s", w->outputs[i]);
@@ -179,10 +187,14 @@ static int check_header(const Variant *w, const unsigned char *payload, size_t s
         gr_msg(msg, "the reserved header field is %lu, not 0", (unsigned long)gr_le_u32(payload + 28));
         return 0;
     }
-    if (m != w->n_motion + ns || p != w->p || (direction != 1 && direction != 2)) {
-        gr_msg(msg, "%lu inputs, %lu outputs, direction %lu: a %s with %lu stations has %lu inputs, %lu outputs, "
-               "direction 1 or 2", (unsigned long)m, (unsigned long)p, (unsigned long)direction, w->name,
-               (unsigned long)ns, (unsigned long)(w->n_motion + ns), (unsigned long)w->p);
+    if (direction < 1 || direction > 3) {
+        gr_msg(msg, "directions %lu: expected 1 (vertical), 2 (lateral) or 3 (both)", (unsigned long)direction);
+        return 0;
+    }
+    if (m != w->n_motion + direction_count(direction) * ns || p != w->p) {
+        gr_msg(msg, "%lu inputs, %lu outputs: a %s with %lu stations and directions %lu has %lu inputs, %lu outputs",
+               (unsigned long)m, (unsigned long)p, w->name, (unsigned long)ns, (unsigned long)direction,
+               (unsigned long)(w->n_motion + direction_count(direction) * ns), (unsigned long)w->p);
         return 0;
     }
     if (nb < 1 || nb > r || q < 1 || q > m) {

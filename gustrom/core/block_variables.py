@@ -83,7 +83,8 @@ def gust_generator_variables(n_stations: int = GUST_GENERATOR_STATIONS) -> tuple
         _real("airspeed", "m/s", "true airspeed U_inf: gust travel speed relative to the aircraft and EAS->TAS", par,
               0.85 * 299.5),
         _real("amplitude", "m/s", "explicit design gust velocity (TAS); nonzero overrides the CS-25 value", par, 0.0),
-        BlockVariable(Signal("direction", "", "gust direction: 1 = vertical (up-gust for U_ds > 0), 2 = lateral (+y)"),
+        BlockVariable(Signal("direction", "", "gust direction: 1 = vertical (up-gust for U_ds > 0), 2 = lateral (+y), "
+                             "3 = oblique, from 45° between them (w = -U/sqrt(2), v = +U/sqrt(2))"),
                       "Integer", par, 1),
         _real("t_start", "s", "time when the gust front reaches station 1", par, 1.0),
         BlockVariable(Signal("allow_any_length", "", "accept any H > 0 instead of the CS-25 range 9..107 m"),

@@ -19,7 +19,8 @@ R1 = MLW / MTOW, R2 = MZFW / MTOW. It is converted to TAS with the ISA
 
 Sign convention: U > 0 is an up-gust (the case that raises the load factor). In the z-down
 axes of gustrom (body and stability axes) its vertical component is w = UP_GUST_SIGN U = -U;
-a lateral gust is v = +U (air moving toward +y).
+a lateral gust is v = +U (air moving toward +y); an oblique gust, from 45° between the two, has
+w = -U/√2 and v = +U/√2 (:data:`DIRECTION_COMPONENTS`).
 
 The functions take Python floats (the scalar FMU code) or numpy arrays (elementwise).
 """
@@ -34,7 +35,7 @@ import numpy as np
 from .atmosphere import tas_from_eas
 
 __all__ = [
-    "UP_GUST_SIGN", "GRADIENT_MIN", "GRADIENT_MAX", "U_REF_POINTS",
+    "UP_GUST_SIGN", "DIRECTION_COMPONENTS", "DIRECTION_CODES", "GRADIENT_MIN", "GRADIENT_MAX", "U_REF_POINTS",
     "one_minus_cosine", "penetration", "reference_gust_velocity_eas",
     "flight_profile_alleviation", "design_gust_velocity_eas", "design_gust_velocity_tas",
 ]
@@ -43,6 +44,11 @@ Value = TypeVar("Value", float, np.ndarray)
 
 #: w = UP_GUST_SIGN * U: the z-down component of an up-gust U > 0.
 UP_GUST_SIGN = -1.0
+#: gust direction -> (w, v) per unit design velocity U > 0: up-gust, toward +y, and from 45° between them
+DIRECTION_COMPONENTS = {"vertical": (UP_GUST_SIGN, 0.0), "lateral": (0.0, 1.0),
+                        "oblique": (UP_GUST_SIGN * math.sqrt(0.5), math.sqrt(0.5))}
+#: gust direction -> the GustGenerator's ``direction`` parameter
+DIRECTION_CODES = {"vertical": 1, "lateral": 2, "oblique": 3}
 GRADIENT_MIN, GRADIENT_MAX = 9.0, 107.0  #: CS-25 gust gradient range H, m
 U_REF_POINTS = ((0.0, 17.07), (4572.0, 13.41), (18288.0, 6.36))  #: (altitude m, U_ref m/s EAS)
 Z_MO_LIMIT = 76200.0  #: m, Z_mo at which F_gz reaches 0

@@ -11,13 +11,14 @@ frames and signs). Units are spelt as FMI unit names ("N.m", "m/s2").
   ``<station>.<component>`` at each monitoring station (:data:`STATION_LOAD_NAMES`; N, N.m).
 * :data:`COUPLED_ROM_VARIABLES` / :data:`AERO_ROM_VARIABLES` — the FMU output name of each
   trace signal that CoupledGustROM / GustROM publishes.
-* :func:`gust_inputs`, :data:`MOTION_INPUTS` — the ROM inputs and the inputs carrying their rates.
+* :func:`gust_inputs`, :data:`MOTION_INPUTS` — the ROM inputs and the inputs carrying their rates
+  (:func:`gust_directions`: a ROM may take the vertical and the lateral gust at once).
 * :data:`INITIAL_PARAMETERS`, :func:`station_parameter`, :func:`added_mass_parameter` — the
   parameters of the ROM FMUs (pythonfmu and native).
 """
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 GAF_UNIT = "N/kg^0.5"
@@ -118,14 +119,36 @@ GUST_BASES = {"vertical": ("gust.w", "gust.w_dot", "vertical gust velocity (body
               "lateral": ("gust.v", "gust.v_dot", "lateral gust velocity (body y, right)")}
 
 
-def gust_inputs(direction: str, n_stations: int) -> tuple[tuple[Signal, ...], tuple[Signal, ...]]:
-    """The gust velocity inputs at stations 1..n and the inputs carrying their rates."""
-    if direction not in GUST_BASES:
-        raise ValueError(f"gust direction must be one of {sorted(GUST_BASES)} (got {direction!r})")
-    base, rate, text = GUST_BASES[direction]
-    values = tuple(Signal(f"{base}[{i}]", "m/s", f"{text} at gust station {i}") for i in range(1, n_stations + 1))
-    rates = tuple(Signal(f"{rate}[{i}]", "m/s2", f"time rate of {base}[{i}]") for i in range(1, n_stations + 1))
-    return values, rates
+#: joins the directions of a ROM that takes more than one (model info "direction", e.g. "vertical+lateral")
+DIRECTION_SEPARATOR = "+"
+
+
+def gust_directions(direction: str | Sequence[str]) -> tuple[str, ...]:
+    """The gust directions named by ``direction`` ("vertical", "lateral", "vertical+lateral" or a sequence of
+    names), each once, in the order of :data:`GUST_BASES` (vertical first); ValueError naming a bad one."""
+    names = direction.split(DIRECTION_SEPARATOR) if isinstance(direction, str) else list(direction)
+    bad = [d for d in names if d not in GUST_BASES]
+    if bad or not names or len(set(names)) != len(names):
+        raise ValueError(f"gust direction must be one or more of {sorted(GUST_BASES)}, each once, joined by "
+                         f"'{DIRECTION_SEPARATOR}' (got {direction!r})")
+    return tuple(d for d in GUST_BASES if d in names)
+
+
+def direction_label(direction: str | Sequence[str]) -> str:
+    """The canonical text of the directions (model info "direction"): e.g. "vertical+lateral"."""
+    return DIRECTION_SEPARATOR.join(gust_directions(direction))
+
+
+def gust_inputs(direction: str | Sequence[str], n_stations: int) -> tuple[tuple[Signal, ...], tuple[Signal, ...]]:
+    """The gust velocity inputs at stations 1..n and the inputs carrying their rates, for each direction
+    (:func:`gust_directions`): all ``gust.w[i]``, then all ``gust.v[i]``; the rates likewise."""
+    values: list[Signal] = []
+    rates: list[Signal] = []
+    for d in gust_directions(direction):
+        base, rate, text = GUST_BASES[d]
+        values += [Signal(f"{base}[{i}]", "m/s", f"{text} at gust station {i}") for i in range(1, n_stations + 1)]
+        rates += [Signal(f"{rate}[{i}]", "m/s2", f"time rate of {base}[{i}]") for i in range(1, n_stations + 1)]
+    return tuple(values), tuple(rates)
 
 
 #: The motion inputs of the aerodynamic ROM (FlightDynamics6DOF outputs of the same names).
