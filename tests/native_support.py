@@ -31,16 +31,18 @@ NATIVE_DIR = Path(__file__).resolve().parents[1] / "fmus" / "native"
 HOST_SOURCE = Path(__file__).with_name("native_host.c")
 
 
-def small_model(kind: str, seed: int = 3) -> LinearModel:
-    """A random stable model of a ROM block (CoupledGustROM: non-zero initial map; GustROM: B' = 0 and an output
-    without feedthrough, as in test_fmu_rom_common)."""
+def small_model(kind: str, seed: int = 3, direction: str = "vertical") -> LinearModel:
+    """A random stable model of a ROM block taking the gust ``direction`` (e.g. "vertical+lateral") at the
+    stations (CoupledGustROM: non-zero initial map; GustROM: B' = 0 and an output without feedthrough, as in
+    test_fmu_rom_common)."""
     rng = np.random.default_rng(seed + 100)
+    w, wd = gust_inputs(direction, NG)
     if kind == "coupled":
-        return random_model(W, WD, TRACE_SIGNALS, 6, seed, {"station_x": STATIONS,
-                            "initial_map": rng.standard_normal((6, 6))}, {"direction": "vertical"})
+        return random_model(w, wd, TRACE_SIGNALS, 6, seed, {"station_x": STATIONS,
+                            "initial_map": rng.standard_normal((6, 6))}, {"direction": direction})
     quiet = [k for k, s in enumerate(AERO_ROM_SIGNALS) if s.name == "Mz"]
-    return random_model(MOTION_INPUTS + W, MOTION_RATES + WD, AERO_ROM_SIGNALS, 5, seed,
-                        {"station_x": STATIONS, "added_mass": rng.standard_normal((6, 6))}, {"direction": "vertical"},
+    return random_model(MOTION_INPUTS + w, MOTION_RATES + wd, AERO_ROM_SIGNALS, 5, seed,
+                        {"station_x": STATIONS, "added_mass": rng.standard_normal((6, 6))}, {"direction": direction},
                         quiet, b_rate_scale=0.0)
 
 
