@@ -1,7 +1,8 @@
 """The structure of the FMU systems of a build: ports, name-matched connections, the split system's SSP file.
 
 The FMUs connect by equal names (docs/design.md §7, §8): GustGenerator ``gust.w[i]`` → GustROM or
-CoupledGustROM ``gust.w[i]``, FlightDynamics6DOF ``motion.dV[j]`` → GustROM, GustROM ``aero.F[j]`` →
+CoupledGustROM ``gust.w[i]`` (and ``gust.v[i]`` → ``gust.v[i]``, rates likewise, for a ROM that takes the
+lateral gust too), FlightDynamics6DOF ``motion.dV[j]`` → GustROM, GustROM ``aero.F[j]`` →
 FlightDynamics6DOF. The split system is GustGenerator → GustROM ⇄ FlightDynamics6DOF (members in
 :data:`SPLIT_ORDER`), the coupled one GustGenerator → CoupledGustROM.
 """

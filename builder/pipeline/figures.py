@@ -12,7 +12,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +48,10 @@ PLOT_UNITS: dict[str, PlotUnit] = {
     "CL": PlotUnit(1.0, "ΔC_L", "-"), "Cm": PlotUnit(1.0, "ΔC_m", "-"), "load_factor": PlotUnit(1.0, "Δn_z", "-"),
 }
 
-LOAD_COLUMNS = ("Fz", "My", "load_factor")   #: the loads whose decay ends a gust window
+LOAD_COLUMNS = ("Fz", "My", "load_factor")   #: the loads whose decay ends a (vertical) gust window
+#: the loads whose decay ends the window of a gust of each direction
+LOAD_COLUMNS_BY_DIRECTION = {"vertical": LOAD_COLUMNS, "lateral": ("Fy", "Mx", "Mz"),
+                             "oblique": LOAD_COLUMNS + ("Fy", "Mx", "Mz")}
 DECAY_FRACTION = 0.1         #: of the peak: below it for good, a load has decayed
 MARGIN = 0.5                 #: of the response's duration, shown after it (and a fifth of that before the front)
 MIN_MARGIN_S = 0.1           #: s, the least margin after the response
@@ -61,10 +64,12 @@ def symbol(column: str) -> str:
     return unit.symbol if unit else column
 
 
-def gust_window(time: np.ndarray, columns: Mapping[str, np.ndarray], t_front: float) -> tuple[float, float]:
-    """(t_start, t_end) a gust case's figure shows (module docstring); ``columns`` of the FOM reference."""
+def gust_window(time: np.ndarray, columns: Mapping[str, np.ndarray], t_front: float,
+                loads: Sequence[str] = LOAD_COLUMNS) -> tuple[float, float]:
+    """(t_start, t_end) a gust case's figure shows (module docstring); ``columns`` of the FOM reference, ``loads``
+    those whose decay ends the window (:data:`LOAD_COLUMNS_BY_DIRECTION`)."""
     t_last = t_front
-    for q in LOAD_COLUMNS:
+    for q in loads:
         y = np.abs(columns.get(q, np.zeros(0)))
         if y.size and y.max() > 0.0:
             t_last = max(t_last, float(time[np.nonzero(y > DECAY_FRACTION * y.max())[0][-1]]))

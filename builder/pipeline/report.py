@@ -38,7 +38,8 @@ from matplotlib.ticker import MaxNLocator
 from .cases import STATION_ROUND_OFF
 from .documents import (BuildSummary, CaseEntry, ComparisonRow, ModeRow, PodInfo, StationInfo, ValidationDocument,
                         condensed_rows)
-from .figures import PLOT_UNITS, PlotUnit, gust_window, in_window, save_figure, symbol, window_note
+from .figures import LOAD_COLUMNS_BY_DIRECTION, PLOT_UNITS, PlotUnit, gust_window, in_window, save_figure, symbol, \
+    window_note
 from .output import trace_file, write_text_atomic
 from .turbulence import read_spectra
 from .turbulence_figures import plot_psd, plot_unit
@@ -65,6 +66,22 @@ CASE_PANELS: tuple[tuple[str, str], ...] = (
     ("load_factor", "load factor"),
     ("z_dot", "vertical velocity (z down)"),
 )
+#: the panels of a lateral gust case and of the gust from 45° (both directions' loads and rates)
+LATERAL_CASE_PANELS: tuple[tuple[str, str], ...] = (
+    ("phi", "roll angle"),
+    ("phi_dot", "roll rate"),
+    ("psi", "heading angle"),
+    ("psi_dot", "yaw rate"),
+    ("Fy", "side force (body axes, y right)"),
+    ("Mx", "rolling moment about the CG (body axes)"),
+    ("Mz", "yawing moment about the CG (body axes)"),
+    ("y_dot", "lateral velocity (y right)"),
+)
+OBLIQUE_CASE_PANELS: tuple[tuple[str, str], ...] = (
+    CASE_PANELS[1], CASE_PANELS[2], CASE_PANELS[3], CASE_PANELS[6],
+    LATERAL_CASE_PANELS[1], LATERAL_CASE_PANELS[4], LATERAL_CASE_PANELS[5], LATERAL_CASE_PANELS[6],
+)
+PANELS_BY_DIRECTION = {"vertical": CASE_PANELS, "lateral": LATERAL_CASE_PANELS, "oblique": OBLIQUE_CASE_PANELS}
 
 
 # ----------------------------------------------------------------------------------------- helpers
@@ -164,16 +181,22 @@ def case_curves(case: CaseEntry, out: Path) -> list[tuple[str, dict, dict[str, n
     return curves
 
 
+def case_window(case: CaseEntry, ref: dict[str, np.ndarray]) -> tuple[float, float]:
+    """The time window a case's figures show: the whole run, or a gust's (:func:`.figures.gust_window`)."""
+    if case.H_m is None:
+        return float(ref["time"][0]), float(ref["time"][-1])
+    return gust_window(ref["time"], ref, case.gust_front_s or 0.0, LOAD_COLUMNS_BY_DIRECTION[case.direction])
+
+
 def plot_case(case: CaseEntry, out: Path, report_dir: Path, t_from: float = 0.0) -> str:
     """Figure of one case (FOM against the ROM variants), compared from ``t_from`` on (shaded before);
     returns its file name."""
     curves = case_curves(case, out)
     ref = curves[0][2]
-    window = (float(ref["time"][0]), float(ref["time"][-1])) if case.H_m is None else \
-        gust_window(ref["time"], ref, case.gust_front_s or 0.0)
+    window = case_window(case, ref)
     fig = Figure(figsize=(11, 11))
     axes = fig.subplots(4, 2, sharex=True)
-    for ax, (col, title) in zip(axes.flat, CASE_PANELS):
+    for ax, (col, title) in zip(axes.flat, PANELS_BY_DIRECTION[case.direction]):
         unit = PLOT_UNITS[col]
         present = [(lab, style, cols) for lab, style, cols in curves if col in cols]
         for lab, style, cols in present:
@@ -220,8 +243,7 @@ def plot_stations(case: CaseEntry, out: Path, report_dir: Path, stations: list[S
     shown_stations = [st for st in stations if f"{st.name}.{STATION_PANELS[st.axes][0]}" in ref]
     if not shown_stations:
         return None
-    window = (float(ref["time"][0]), float(ref["time"][-1])) if case.H_m is None else \
-        gust_window(ref["time"], ref, case.gust_front_s or 0.0)
+    window = case_window(case, ref)
     fig = Figure(figsize=(12, 2.2 * len(shown_stations) + 1.2))
     axes = np.atleast_2d(fig.subplots(len(shown_stations), 3, sharex=True))
     units = {f"{st.name}.{c}": station_unit(c, st.components).unit for st in shown_stations
