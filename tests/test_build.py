@@ -64,6 +64,27 @@ def test_tolerances_met_and_deficiency_shown(built):
     assert s.fourier_vs_time_domain.max_rel_difference < 1e-3
 
 
+def test_lateral_and_45_degree_gusts_are_gated_cases_and_the_roms_take_both_directions(built):
+    from gustrom.core.linear_model import LinearModel
+    out, s = built
+    cases = {c.name: c for c in s.cases}
+    lateral = [f"lateral_gust_H{H}" for H in (9, 30, 58, 107)]
+    assert all(cases[n].direction == "lateral" and cases[n].kind == "gust" for n in lateral)
+    assert cases["oblique_gust_H58"].direction == "oblique" and cases["gust_H58"].direction == "vertical"
+    for name in (*lateral, "oblique_gust_H58"):
+        rows = [r for r in s.validation.cases if r.case == name and r.rom == "combined"]
+        assert {"phi_dot", "psi_dot", "Fy", "Mx", "Mz", "vtail_root.shear"} <= {r.quantity for r in rows}, name
+        assert all(r.gated and r.passed and r.tolerance == 0.01 for r in rows), name
+    assert {"Fz", "My", "load_factor"} <= {r.quantity for r in s.validation.cases if r.case == "oblique_gust_H58"}
+    for variant in ("combined", "emd", "pod", "aero"):
+        model = LinearModel.load(out / "rom" / f"rom_{variant}.npz")
+        assert model.info["direction"] == "vertical+lateral", variant
+        assert sum(n.startswith("gust.v[") for n in model.input_names) == s.rom.gust_stations, variant
+    assert s.pod.n_modes > 79                        # both directions' modes (at most 79 each)
+    assert {a.direction for a in s.turbulence} == {"vertical", "lateral"}
+    assert all(r.passed for a in s.turbulence for r in a.rows if r.gated)
+
+
 def test_failed_stage_leaves_no_complete_output(tmp_path, heavy_aircraft):
     assert "mass = 9000000" in heavy_aircraft.read_text()
     out = tmp_path / "out"

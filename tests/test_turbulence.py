@@ -88,6 +88,17 @@ def test_excited_loads_are_judged_against_the_largest_of_their_unit():
     assert mask.tolist() == [True, False, True, False, True]
 
 
+def test_dimensionless_loads_are_excited_with_the_load_they_scale():
+    """In a lateral gust ΔC_L, ΔC_m and Δn_z all sit at round-off: judged by F_z and M_y, not by each other."""
+    loads = ["Fy", "Fz", "My", "Mx", "CL", "Cm", "load_factor"]
+    a_bar = np.array([1.6e4, 3e-8, 2e-7, 3.5e5, 7.6e-13, 3.1e-12, 1.8e-12])
+    mask = excited(a_bar, ["N", "N", "N.m", "N.m", "1", "1", "1"], loads)
+    assert mask.tolist() == [True, False, False, True, False, False, False]
+    vertical = excited(np.array([0.02, 1e5, 2e5, 1e-8, 0.0188, 0.0088, 0.0446]), ["1", "N", "N.m", "N.m", "1", "1", "1"],
+                       ["x", "Fz", "My", "Mx", "CL", "Cm", "load_factor"])
+    assert vertical.tolist() == [True, True, True, False, True, True, True]
+
+
 # ----------------------------------------------------------------------------- the ROM's transfer functions
 def _station_model(direction_sets: tuple[str, ...], x: np.ndarray) -> LinearModel:
     """y = Σ gust inputs of the first direction (feedthrough) + the rate of the first station's, one idle state."""

@@ -25,6 +25,7 @@ from __future__ import annotations
 import csv
 import re
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -46,6 +47,8 @@ from .output import read_manifest, trace_file
 
 TOLERANCE = 0.01            #: on the relative errors of Ā and N₀
 NOT_EXCITED = 1e-6          #: Ā below this fraction of the largest Ā of the same unit: not excited
+#: dimensionless loads and the load each scales (ΔC_L and Δn_z of F_z, ΔC_m of M_y): excited with it
+SCALED_LOADS = {"CL": "Fz", "load_factor": "Fz", "Cm": "My"}
 SEED_DAMPING = 0.1          #: ROM poles below this damping ratio put grid points at ω = Im λ and Im λ ± |Re λ|
 LOADS: tuple[str, ...] = TRACE_NAMES[TRACE_NAMES.index("Fx"):]   #: loads: F, M, ΔC_L, ΔC_m, Δn_z, the GAFs
 DIRECTIONS = ("vertical", "lateral")
@@ -93,11 +96,18 @@ def resonance_seeds(model: LinearModel) -> list[float]:
     return sorted(float(w) for e in light for w in (e.imag - abs(e.real), e.imag, e.imag + abs(e.real)))
 
 
-def excited(a_bar: np.ndarray, units: list[str]) -> np.ndarray:
-    """Mask of the loads whose Ā is at least :data:`NOT_EXCITED` of the largest Ā of their unit."""
+def excited(a_bar: np.ndarray, units: list[str], loads: Sequence[str] = ()) -> np.ndarray:
+    """Mask of the loads whose Ā is at least :data:`NOT_EXCITED` of the largest Ā of their unit; a dimensionless
+    load of :data:`SCALED_LOADS` among ``loads`` (the names, in order) is excited when the load it scales is (all
+    of unit 1 sit at round-off together in a lateral gust, so their own largest is no reference)."""
     a_bar = np.asarray(a_bar)
     top = {u: max(a for a, v in zip(a_bar, units) if v == u) for u in set(units)}
-    return np.array([a > NOT_EXCITED * top[u] for a, u in zip(a_bar, units)])
+    mask = np.array([a > NOT_EXCITED * top[u] for a, u in zip(a_bar, units)])
+    index = {q: i for i, q in enumerate(loads)}
+    for q, base in SCALED_LOADS.items():
+        if q in index and base in index:
+            mask[index[q]] = mask[index[base]]
+    return mask
 
 
 def analyse(model: LinearModel, direction: str, speed: float, chord: float, k_max: float, altitude: float,
@@ -122,7 +132,7 @@ def analyse(model: LinearModel, direction: str, speed: float, chord: float, k_ma
         return rom_gust_transfer(model, direction, omega, speed)[:, cols]
 
     start = np.geomspace(low, high, 41)
-    live = excited(load_statistics(start, transfer(start), speed)[0], units)
+    live = excited(load_statistics(start, transfer(start), speed)[0], units, loads)
     steer = list(np.flatnonzero(live))
     seeds = resonance_seeds(model)
     grid = adapted_grid(transfer, low, high, speed, columns=steer, seeds=seeds)
