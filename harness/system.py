@@ -16,8 +16,10 @@ reference's column names and units (``OUT/reference/<case>.csv``):
 
 * coupled: every column, from CoupledGustROM's outputs (:data:`gustrom.core.signals.COUPLED_ROM_VARIABLES`);
 * split, from FlightDynamics6DOF (trimmed level flight: stability axes = Earth axes at t = 0):
-  x = x_E − U₀t, y = y_E, z = z_E + h₀; φ, θ − α₀, ψ; ẋ, ẏ, ż = R_eb ν − (U₀, 0, 0); the Euler
-  angle rates from (p, q, r); F, M = ``loads.F``/``loads.M`` (complete perturbation loads, with
+  x = x_E − U₀t, y = y_E, z = z_E + h₀; (φ, θ, ψ) the rotation vector from the trim attitude in
+  Earth axes (:func:`attitude_perturbation`); ẋ, ẏ, ż = R_eb ν − (U₀, 0, 0); (φ̇, θ̇, ψ̇) = R_eb (p, q, r),
+  the angular velocity in Earth axes (the FOM's small rotations about the stability axes: the Euler
+  heading rate would differ by φ̇ sin α₀); F, M = ``loads.F``/``loads.M`` (complete perturbation loads, with
   the apparent mass); load_factor = −ΔF_z/(m g) (the FOM's aerodynamic increment). CL, Cm and the
   generalised forces are not reconstructed for the split system (GustROM's own CL, Cm, gaf
   exclude the apparent mass and the turning of the trim loads).
@@ -34,7 +36,7 @@ from gustrom.builder.pipeline.documents import BuildSummary
 from gustrom.builder.pipeline.output import read_manifest
 from gustrom.core import gust
 from gustrom.core.errors import InputError
-from gustrom.core.kinematics import earth_from_body, euler_rates
+from gustrom.core.kinematics import earth_from_body, quaternion_from_euler, quaternion_multiply
 from gustrom.core.linear_model import LinearModel
 from gustrom.core.gust import DIRECTION_CODES
 from gustrom.core.signals import COUPLED_ROM_VARIABLES, gust_directions, unit
@@ -200,15 +202,14 @@ class GustSystem:
         tr = self.trim
         t = r.time
         pos = np.column_stack([r[fd, f"position[{i}]"] for i in (1, 2, 3)])
-        eul = np.column_stack([r[fd, f"euler[{i}]"] for i in (1, 2, 3)])
         quat = np.column_stack([r[fd, f"quaternion[{i}]"] for i in (1, 2, 3, 4)])
         nu = np.column_stack([r[fd, f"velocity[{i}]"] for i in (1, 2, 3)])
         pqr = np.column_stack([r[fd, f"rates[{i}]"] for i in (1, 2, 3)])
         v_e = earth_from_body(quat, nu)
         cols = {"x": pos[:, 0] - tr["U0"] * t, "y": pos[:, 1], "z": pos[:, 2] + tr["altitude0"],
-                "phi": eul[:, 0], "theta": eul[:, 1] - tr["alpha0"], "psi": eul[:, 2],
                 "x_dot": v_e[:, 0] - tr["U0"], "y_dot": v_e[:, 1], "z_dot": v_e[:, 2]}
-        cols.update(zip(("phi_dot", "theta_dot", "psi_dot"), euler_rates(eul, pqr).T))
+        cols.update(zip(("phi", "theta", "psi"), attitude_perturbation(quat, tr["alpha0"]).T))
+        cols.update(zip(("phi_dot", "theta_dot", "psi_dot"), earth_from_body(quat, pqr).T))
         for i, ax in enumerate("xyz", start=1):
             cols[f"F{ax}"] = r[fd, f"loads.F[{i}]"]
             cols[f"M{ax}"] = r[fd, f"loads.M[{i}]"]
@@ -258,9 +259,24 @@ def station_gust(gs: GustSystem, case: Case, station_x: np.ndarray, time: np.nda
             np.hstack([factor[d] * speed * du_ds for d in directions]))
 
 
+def attitude_perturbation(quat: np.ndarray, alpha0: float) -> np.ndarray:
+    """(n, 3) rotation vectors, in Earth axes (= the trimmed stability axes of level flight), from the trim
+    attitude (pitch α₀) to the body → Earth quaternions ``quat`` (n, 4): the FOM's (φ, θ, ψ) to first order.
+
+    q_rel = q ⊗ q₀⁻¹ is the rotation in Earth axes; its vector is 2 atan2(|v|, w) v/|v| for q_rel = (w, v).
+    """
+    q0 = quaternion_from_euler((0.0, alpha0, 0.0))
+    rel = quaternion_multiply(np.asarray(quat, float), np.array([q0[0], -q0[1], -q0[2], -q0[3]]))
+    rel = rel * np.where(rel[:, :1] < 0.0, -1.0, 1.0)           # the shorter way round
+    v = rel[:, 1:]
+    norm = np.linalg.norm(v, axis=1)
+    scale = np.where(norm > 0.0, 2.0 * np.arctan2(norm, rel[:, 0]) / np.where(norm > 0.0, norm, 1.0), 2.0)
+    return v * scale[:, None]
+
+
 def split_record() -> list[tuple[str, str]]:
     fd = "FlightDynamics6DOF"
-    names = [f"position[{i}]" for i in (1, 2, 3)] + [f"euler[{i}]" for i in (1, 2, 3)]
+    names = [f"position[{i}]" for i in (1, 2, 3)]
     names += [f"quaternion[{i}]" for i in (1, 2, 3, 4)] + [f"velocity[{i}]" for i in (1, 2, 3)]
     names += [f"rates[{i}]" for i in (1, 2, 3)] + [f"loads.F[{i}]" for i in (1, 2, 3)]
     names += [f"loads.M[{i}]" for i in (1, 2, 3)]

@@ -6,7 +6,8 @@ import pytest
 
 from gustrom.builder.export.system_structure import Connection, Ports, connect_by_name
 from gustrom.harness.cosim import refresh_levels
-from gustrom.harness.system import GustSystem, euler_rates
+from gustrom.core.kinematics import euler_rates
+from gustrom.harness.system import GustSystem
 
 
 class FakeSlave:
@@ -58,22 +59,25 @@ def system(coarse_build):
 
 
 @pytest.mark.slow
-def test_coupled_system_under_the_master_equals_the_in_process_rom(system) -> None:
+@pytest.mark.parametrize("name", ["gust_H30", "lateral_gust_H30", "oblique_gust_H58"])
+def test_coupled_system_under_the_master_equals_the_in_process_rom(system, name) -> None:
     """GustGenerator -> CoupledGustROM through harness/cosim.py (Jacobi) against the build's ROM in
-    process with the same gust at the stations (gustrom.builder.fom.gust_field) and the FMU's scheme: 1e-9."""
+    process with the same gust at the stations (gustrom.builder.fom.gust_field) and the FMU's scheme: 1e-9;
+    vertical, lateral (GustGenerator direction 2: gust.v) and from 45° (direction 3: both)."""
     from gustrom.core.linear_model import LinearModel
+    from gustrom.core.signals import gust_directions
     from gustrom.harness.cosim import start_values
-    from gustrom.harness.system import station_gust
+    from gustrom.harness.system import QUANTITIES, station_gust
 
-    case = system.case("gust_H30")
+    case = system.case(name)
     trace, result = system.run("coupled", case, t_end=1.0)
     model = LinearModel.load(system.out / "rom" / "rom_combined.npz")
     sx = model.extras["station_x"]
     gen_sx = [start_values(system.fmus["GustGenerator"])[f"station.x[{i + 1}]"] for i in range(len(sx))]
     np.testing.assert_allclose(gen_sx, sx, rtol=1e-15, atol=1e-14)  # the generator sits at the ROM's stations
-    g, gd = station_gust(system, case, sx, result.time)
+    g, gd = station_gust(system, case, sx, result.time, gust_directions(model.info["direction"]))
     ref = model.simulate(g, gd, case.dt, hold="rate")
-    for q in ("Fz", "My", "load_factor", "theta_dot"):
+    for q in QUANTITIES[case.direction]:
         assert np.max(np.abs(trace.columns[q] - ref.columns[q])) <= 1e-9 * np.max(np.abs(ref.columns[q])), q
 
 
@@ -84,7 +88,7 @@ def test_split_system_connections_and_trim(system) -> None:
     n_g = system.summary.rom.gust_stations
     pairs = {(c.source, c.target) for c in conns}
     assert pairs == {("GustGenerator", "GustROM"), ("FlightDynamics6DOF", "GustROM"), ("GustROM", "FlightDynamics6DOF")}
-    assert len(conns) == 2 * n_g + 12 + 6          # gust, motion + its rates, loads
+    assert len(conns) == 4 * n_g + 12 + 6          # vertical and lateral gust + rates, motion + its rates, loads
     trace, _ = system.run("split", case, t_end=0.1)
     assert abs(trace.columns["Fz"][0]) < 1e-6 * np.max(np.abs(trace.columns["Fz"]))  # trimmed at t = 0: no perturbation
     assert abs(trace.columns["theta"][0]) < 1e-12 and abs(trace.columns["x"][0]) < 1e-9
@@ -114,3 +118,22 @@ def test_a_refused_parameter_is_a_named_error_and_frees_the_instances(system) ->
     assert not any(s.open for s in master.slaves.values())
     trace, _ = system.run("coupled", case, t_end=0.01)   # the process carries on
     assert np.all(np.isfinite(trace.columns["Fz"]))
+
+
+def test_the_split_attitude_is_the_rotation_from_trim_in_earth_axes() -> None:
+    """attitude_perturbation inverts composing Earth-axes rotation vectors β onto the trim attitude (pitch α₀):
+    the FOM's (φ, θ, ψ) are small rotations about the trimmed stability axes, not Euler-angle differences."""
+    from gustrom.core.kinematics import euler_from_quaternion, quaternion_exp, quaternion_from_euler, \
+        quaternion_multiply
+    from gustrom.harness.system import attitude_perturbation
+
+    alpha0 = 0.05
+    beta = np.array([[1e-3, -2e-3, 3e-4], [0.0, 0.0, 0.0], [0.2, 0.1, -0.3], [0.0, 0.0, 2e-3]])
+    q = quaternion_multiply(quaternion_exp(beta), np.tile(quaternion_from_euler((0.0, alpha0, 0.0)), (4, 1)))
+    np.testing.assert_allclose(attitude_perturbation(q, alpha0), beta, rtol=0, atol=1e-15)
+    # a pure yaw about Earth z is a heading change; a roll about Earth x is not an Euler roll when pitched
+    assert euler_from_quaternion(q[3])[2] == pytest.approx(2e-3, rel=1e-12)
+    rolled = quaternion_multiply(quaternion_exp(np.array([1e-3, 0.0, 0.0])), quaternion_from_euler((0.0, alpha0, 0.0)))
+    phi, _, psi = euler_from_quaternion(rolled)
+    assert phi == pytest.approx(1e-3 / np.cos(alpha0), rel=1e-6) and psi == pytest.approx(1e-3 * np.tan(alpha0), rel=1e-6)
+

@@ -75,12 +75,13 @@ def test_ssd_valid_and_complete(system) -> None:
     assert [c.name for c in ssd.system.elements] == list(NAMES)
     assert [c.source for c in ssd.system.elements] == [f"resources/{n}.fmu" for n in NAMES]
     n_g = _count(fmus["GustROM"], "input", "gust.w[")  # gust stations
-    assert n_g == _count(fmus["GustGenerator"], "output", "gust.w[") > 0
+    assert n_g == _count(fmus["GustGenerator"], "output", "gust.w[") == _count(fmus["GustROM"], "input", "gust.v[") > 0
     found = {(c.startElement, c.startConnector, c.endElement, c.endConnector)
              for c in ssd.system.connections}
-    assert len(ssd.system.connections) == len(found) == 2 * n_g + 12 + 6  # gust; motion and its rates; loads
+    # vertical and lateral gust and their rates; motion and its rates; loads
+    assert len(ssd.system.connections) == len(found) == 4 * n_g + 12 + 6
     expected = ({("GustGenerator", f"gust.{k}[{i}]", "GustROM", f"gust.{k}[{i}]")
-                 for k in ("w", "w_dot") for i in range(1, n_g + 1)}
+                 for k in ("w", "w_dot", "v", "v_dot") for i in range(1, n_g + 1)}
                 | {("FlightDynamics6DOF", f"motion.{k}[{i}]", "GustROM", f"motion.{k}[{i}]")
                    for k in ("dV", "omega", "dV_dot", "omega_dot") for i in (1, 2, 3)}
                 | {("GustROM", f"aero.{k}[{i}]", "FlightDynamics6DOF", f"aero.{k}[{i}]")
