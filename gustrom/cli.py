@@ -189,7 +189,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     gust = None
     if args.gust_H is not None:
         amplitude = args.amplitude if args.amplitude is not None else 1e-4 * fom.speed
-        gust = TravellingGust(one_minus_cosine(args.gust_H, amplitude), fom.gust_points_stability()[:, 0],
+        gust = TravellingGust(one_minus_cosine(args.gust_H, amplitude, upward=args.direction == "vertical"),
+                              fom.gust_points_stability()[:, 0],
                               fom.speed, args.t_start)
     w0 = None
     if args.pitch_deg:
@@ -394,7 +395,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="time-domain FOM run (1-cos gust and/or pitch disturbance) to CSV")
     _aircraft_args(p)
     p.add_argument("--gust-H", type=float, help="1-cos gust gradient distance H, m (gust length 2H)")
-    p.add_argument("--amplitude", type=float, help="upward gust design velocity, m/s TAS (default 0.01 %% of U)")
+    p.add_argument("--amplitude", type=float, help="gust design velocity, m/s TAS, upward (vertical) or toward +y (lateral) "
+                   "(default 0.01 %% of U)")
     p.add_argument("--direction", default="vertical", choices=["vertical", "lateral"])
     p.add_argument("--t-start", type=float, default=0.0, help="time the gust front reaches the aircraft nose, s")
     p.add_argument("--pitch-deg", type=float, default=0.0, help="initial pitch disturbance, deg")
