@@ -201,9 +201,9 @@ static int check_header(const Variant *w, const unsigned char *payload, size_t s
         return 0;
     }
     if (m != w->n_motion + direction_count(direction) * ns || p != w->p + GR_STATION_LOADS * nl) {
-        gr_msg(msg, "%lu inputs, %lu outputs: a %s with %lu gust stations, directions %lu and %lu monitoring stations "
-               "has %lu inputs, %lu outputs", (unsigned long)m, (unsigned long)p, w->name, (unsigned long)ns,
-               (unsigned long)direction, (unsigned long)nl,
+        gr_msg(msg, "%lu inputs, %lu outputs: a %s taking directions %lu with %lu gust stations and %lu monitoring "
+               "stations has %lu inputs, %lu outputs", (unsigned long)m, (unsigned long)p, w->name,
+               (unsigned long)direction, (unsigned long)ns, (unsigned long)nl,
                (unsigned long)(w->n_motion + direction_count(direction) * ns),
                (unsigned long)(w->p + GR_STATION_LOADS * nl));
         return 0;
