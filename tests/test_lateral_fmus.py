@@ -60,10 +60,10 @@ def test_the_lateral_inputs_alone_drive_the_outputs(rom) -> None:
     assert max_rel_error(y, rom.reference(v, h)) < 1e-9
 
 
-@pytest.mark.parametrize("bits, text", [(2, "a {block} taking directions 2 with 3 gust stations and 2 monitoring stations has {one} "
-                                            "inputs"),
-                                        (0, "directions 0: expected 1 (vertical), 2 (lateral) or 3 (both)"),
-                                        (4, "directions 4: expected 1 (vertical), 2 (lateral) or 3 (both)")])
+@pytest.mark.parametrize("bits, text", [
+    (2, "a {block} taking directions 2 with 3 gust stations and 2 monitoring stations has {one} inputs"),
+    (0, "directions 0: expected 1 (vertical), 2 (lateral) or 3 (both)"),
+    (4, "directions 4: expected 1 (vertical), 2 (lateral) or 3 (both)")])
 def test_direction_bits_that_do_not_fit_the_inputs_are_refused(rom, tmp_path, bits, text) -> None:
     """The payload's direction field (1 gust.w, 2 gust.v, 3 both) must match the number of gust inputs."""
     data = rewrite_payload((rom.fmi[2].unz / "resources" / native_fmu.RESOURCE_FILE).read_bytes(),
