@@ -51,7 +51,7 @@ def main() -> None:
                 ref = refs[d, H]
                 g, gd = rom_gust_inputs(fom, rom, H, d, 1e-4 * fom.speed, ref.time)
                 rows = compare(f"{d} H={H:g}", ref, rom_trace(rom, ref.time, g, gd), name,
-                               COMPARED_BY_DIRECTION[d] + station_quantities(fom, ref))
+                               COMPARED_BY_DIRECTION[d] + station_quantities(fom.station_signals, ref))
                 worst[d] = max(worst[d], max(max(r["peak_rel_error"], r["nrmse"]) for r in rows))
             print(json.dumps({"tolerance": tol, "basis": name, "pod_modes": V.shape[1], "order": rom.order,
                               **{f"worst_{d}": worst[d] for d in BOTH}}), flush=True)
