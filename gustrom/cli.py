@@ -9,6 +9,8 @@
                      [--pitch-deg DEG] [--t-end S] [--dt S] --out FILE.csv
     gustrom validate OUT [--fmus native|python] [--json] [--no-convergence]
     gustrom turbulence OUT [--direction vertical|lateral] [--fg F_G] [--json] [--plots DIR]
+                     [--time-domain [--seed N] [--duration S] [--step S] [--components N]]
+    gustrom sweep    OUT [--H-count N] [--fg F_G] [--json] [--no-figures]
     gustrom demo     [--out OUT] [--aircraft …] [--preset …]      (build + validate)
     gustrom --version
 
@@ -25,6 +27,7 @@ import json
 import sys
 import time
 import traceback
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
@@ -33,14 +36,17 @@ import numpy as np
 from gustrom import __version__
 from gustrom.builder.aircraft.definition import Aircraft, available_presets, load_aircraft
 from gustrom.builder.reduction.identification import VARIANTS
+from gustrom.builder.pipeline.sweep import DEFAULT_H_COUNT, MAX_H_COUNT, MIN_H_COUNT
 from gustrom.builder.reduction.pod import SNAPSHOT_KINDS
 from gustrom.core.errors import GustromError, InputError, require_positive
 from gustrom.harness.system import FMU_SETS
 
 if TYPE_CHECKING:
     from gustrom.builder.pipeline.documents import BuildSummary, TurbulenceAnalysis, TurbulenceDocument
+    from gustrom.builder.pipeline.sweep import SweepDocument
 
 EXIT_OK, EXIT_TOLERANCE, EXIT_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+TIME_DOMAIN_SETTLE = 60.0   #: s left out of the time-domain RMS (fade-in, still-air start): at most half the run
 
 
 class Parser(argparse.ArgumentParser):
@@ -303,19 +309,43 @@ def cmd_turbulence(args: argparse.Namespace) -> int:
     if plots is not None and Path(args.out).resolve() in (plots.resolve(), *plots.resolve().parents):
         raise InputError(f"--plots {plots} lies inside the build folder; `gustrom turbulence` never writes into a build")
     fg = None if args.fg is None else require_positive("--fg", args.fg)
+    for name in ("duration", "step"):
+        require_positive(f"--{name}", getattr(args, name))
+    if not -2**31 <= args.seed < 2**31:
+        raise InputError(f"--seed must be an Int32, got {args.seed}")
     doc, spectra = from_build(Path(args.out), args.direction, fg, CS25_FG)
     a = doc.analysis
+    run = None
+    if args.time_domain:
+        from gustrom.harness.turbulence_cosim import format_run, run_time_domain
+        run = run_time_domain(Path(args.out), args.direction, seed=args.seed, t_end=args.duration, h=args.step,
+                              settle=min(TIME_DOMAIN_SETTLE, args.duration / 2), n_components=args.components,
+                              fg=fg, progress=True)
     if plots:
         plots.mkdir(parents=True, exist_ok=True)
         label = ROM_LABELS.get(a.rom, a.rom)
         for r in a.rows:
             if r.excited and psd_figure_wanted(r.quantity):
                 plot_psd(spectra, a, r.quantity, plots, FOM_STYLE, label, ROM_STYLES.get(a.rom, {}))
-    if args.json:
+    if args.json and run is not None:
+        sys.stdout.write(json.dumps({"frequency_domain": json.loads(doc.to_json()),
+                                     "time_domain": {**asdict(run), "passed": run.passed,
+                                                     "rows": [{**asdict(r), "passed": r.passed} for r in run.rows]}},
+                                    indent=1) + "\n")
+    elif args.json:
         sys.stdout.write(doc.to_json())
     else:
-        print("\n".join(turbulence_table(doc)))
-    return EXIT_OK if a.passed else EXIT_TOLERANCE
+        print("\n".join(turbulence_table(doc) + ([] if run is None else format_run(run))))
+    return EXIT_OK if a.passed and (run is None or run.passed) else EXIT_TOLERANCE
+
+
+def _components(text: str) -> int:
+    """--components: an integer in 2 .. MAX_COMPONENTS."""
+    from gustrom.core.turbulence_signal import MAX_COMPONENTS
+    n = int(text)
+    if not 2 <= n <= MAX_COMPONENTS:
+        raise argparse.ArgumentTypeError(f"must be in 2..{MAX_COMPONENTS}, got {n}")
+    return n
 
 
 def turbulence_table(doc: "TurbulenceDocument") -> list[str]:
@@ -344,6 +374,45 @@ def turbulence_table(doc: "TurbulenceDocument") -> list[str]:
     if gated:
         lines.append(f"{'all' if a.passed else 'NOT all'} {len(gated)} excited loads within "
                      f"{100 * gated[0].tolerance:g}% of the FOM on A_bar and N0")
+    return lines
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from gustrom.builder.pipeline.sweep_folder import run_sweep
+    fg = None if args.fg is None else require_positive("--fg", args.fg)
+    doc = run_sweep(Path(args.out), args.h_count, fg, figures=not args.no_figures)
+    if args.json:
+        sys.stdout.write(doc.to_json())
+    else:
+        print("\n".join(sweep_table(doc)))
+        print(f"report: {Path(args.out) / 'sweep' / 'index.md'}")
+    return EXIT_OK if doc.passed else EXIT_TOLERANCE
+
+
+def sweep_table(doc: "SweepDocument") -> list[str]:
+    """The text of `gustrom sweep`: the conditions, the envelope of every excited load, the spot checks, the cost."""
+    g, u, tm = doc.gradients_m, doc.design_velocities_m_s, doc.timing
+    lines = [f"{doc.aircraft.name}, preset {doc.aircraft.preset}: CS-25.341(a) discrete gust through the {doc.rom} ROM, "
+             f"{len(g)} gradients H = {g[0]:g}-{g[-1]:g} m, U_ds = {u[0]:.4g}-{u[-1]:.4g} m/s TAS (F_g {doc.fg:g}, "
+             f"{doc.altitude_m:g} m), {', '.join(doc.directions)}, both senses",
+             f"{'load':22s} {'unit':5s} {'1 g':>12s} {'max':>12s} {'critical':24s} {'min':>12s} {'critical':24s}"]
+    for r in doc.envelope:
+        if r.excited:
+            lines.append(f"{r.quantity:22s} {r.unit:5s} {r.one_g:12.5g} {r.maximum:12.5g} "
+                         f"{f'{r.max_sense} H={r.max_H_m:.4g} m t={r.max_time_s:.3f} s':24s} {r.minimum:12.5g} "
+                         f"{r.min_sense} H={r.min_H_m:.4g} m t={r.min_time_s:.3f} s")
+    quiet = [r.quantity for r in doc.envelope if not r.excited]
+    if quiet:
+        lines.append(f"not excited (1 g only): {', '.join(quiet)}")
+    checks = doc.spot_checks
+    worst = max(checks, key=lambda c: max(c.peak_rel_error, c.envelope_error), default=None)
+    if worst is not None:
+        lines.append(f"FOM spot checks at H = {', '.join(f'{h:.4g}' for h in doc.spot_H_m)} m: "
+                     f"{sum(c.passed for c in checks)} of {len(checks)} load rows within {100 * worst.tolerance:g}% "
+                     f"(peak and envelope error); largest {100 * max(worst.peak_rel_error, worst.envelope_error):.3f}% "
+                     f"({worst.quantity}, H = {worst.H_m:.4g} m, {worst.direction}): {'ok' if doc.passed else 'FAIL'}")
+    lines.append(f"cost: {tm.rom_runs} ROM runs in {tm.rom_sweep_s:.3f} s, one FOM gust run {tm.fom_gust_run_s:.3f} s: "
+                 f"sweep/FOM run = {tm.ratio:.3f}")
     return lines
 
 
@@ -420,7 +489,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fg", type=float, help="flight-profile alleviation factor F_g for U_σ (default: the build's)")
     p.add_argument("--json", action="store_true", help="print the analysis as a JSON document")
     p.add_argument("--plots", help="write a PSD figure per load (PNG) into this folder (not inside OUT)")
+    p.add_argument("--time-domain", action="store_true",
+                   help="also co-simulate the GustGenerator's von Karman turbulence through the CoupledGustROM "
+                        "(native FMUs, fmpy) and compare each load's RMS with A_bar U_sigma")
+    p.add_argument("--seed", type=int, default=1, help="seed of the turbulence realisation (Int32; default 1)")
+    p.add_argument("--duration", type=float, default=1200.0, help="co-simulated time, s (default 1200)")
+    p.add_argument("--step", type=float, default=0.005, help="communication step, s (default 0.005)")
+    p.add_argument("--components", type=_components, default=256, metavar="N",
+                   help="cosines of the turbulence, 2..4096 (default 256)")
     p.set_defaults(func=cmd_turbulence)
+    p = sub.add_parser("sweep", help="CS-25 discrete-gust sweep of a build through its ROM: loads envelopes with the "
+                                     "critical H, FOM spot checks, figures (written to OUT/sweep/)")
+    p.add_argument("out", help="output folder of `gustrom build` (gets OUT/sweep/)")
+    p.add_argument("--H-count", dest="h_count", type=int, default=DEFAULT_H_COUNT, metavar="N",
+                   help=f"gust gradients, equally spaced over 9-107 m, both ends included ({MIN_H_COUNT} to "
+                        f"{MAX_H_COUNT}; default {DEFAULT_H_COUNT})")
+    p.add_argument("--fg", type=float, help="flight-profile alleviation factor F_g for U_ds (default: the build's)")
+    p.add_argument("--json", action="store_true", help="print the sweep document (OUT/sweep/sweep.json) as JSON")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("demo", help="build the (default) aircraft and validate its FMUs: the main job")
     _aircraft_args(p)
     p.add_argument("--out", default="out", help="output folder (default: ./out)")

@@ -75,10 +75,10 @@ LINK_FLAGS = ("-shared", "-Wl,--build-id=none")
 CROSS_COMPILE_FLAGS = (*COMPILE_FLAGS, "-ffp-contract=off")
 CROSS_LINK_FLAGS = ("-shared", "-s")
 _CORE_SOURCES = ("gustrom_runtime.c", "gustrom_blocks.c", "gustrom_linear_rom.c", "gustrom_values.c",
-                 "gustrom_gust_generator.c", "gustrom_flight_dynamics.c", "gustrom_stations.c", "gustrom_linalg.c",
-                 "gustrom_sha256.c")
-_CORE_HEADERS = ("gustrom_block.h", "gustrom_runtime.h", "gustrom_values.h", "gustrom_stations.h", "gustrom_linalg.h",
-                 "gustrom_sha256.h")
+                 "gustrom_gust_generator.c", "gustrom_turbulence.c", "gustrom_flight_dynamics.c", "gustrom_stations.c",
+                 "gustrom_linalg.c", "gustrom_sha256.c")
+_CORE_HEADERS = ("gustrom_block.h", "gustrom_runtime.h", "gustrom_values.h", "gustrom_turbulence.h", "gustrom_stations.h",
+                 "gustrom_linalg.h", "gustrom_sha256.h")
 #: Monitoring-station table entries (gustrom_stations.h): uint32 axes kind, then the NUL-padded name.
 STATION_ENTRY, STATION_NAME = 32, 28
 _STATION_AXES = {"body": 0, "local": 1}
@@ -130,8 +130,8 @@ BLOCKS: dict[str, Block] = {
     "aero": Block(2, "GustROM", "Native C build of the split system's aerodynamic gust ROM (rate hold): motion and "
                   "gust at the ROM stations in; aero.F, aero.M, CL, Cm and GAFs out, without apparent mass",
                   "added_mass"),
-    "gust_generator": Block(3, "GustGenerator", "Native C build of the CS-25.341(a) '1-cos' discrete gust at the ROM "
-                            "gust stations (body axes, SI)"),
+    "gust_generator": Block(3, "GustGenerator", "Native C build of the CS-25.341(a) '1-cos' discrete gust or the "
+                            "CS-25.341(b) von Karman turbulence at the ROM gust stations (body axes, SI)"),
     "flight_dynamics": Block(4, "FlightDynamics6DOF", "Native C build of the nonlinear 6-DOF rigid-body flight "
                              "dynamics with thrust, gravity, trim loads and apparent mass"),
 }

@@ -13,18 +13,25 @@
  * Outputs: gust.U_ds, gust.H, and per station gust.w = -U, gust.w_dot (direction 1, vertical) or
  * gust.v = +U, gust.v_dot (direction 2, lateral), the other pair 0, or both pairs, from 45 deg:
  * gust.w = -U / sqrt(2), gust.v = +U / sqrt(2) and their rates (direction 3, oblique;
- * gustrom.core.gust.DIRECTION_COMPONENTS). They are a function of the
+ * gustrom.core.gust.DIRECTION_COMPONENTS); gust.sigma = 0. They are a function of the
  * parameters and the time only, evaluated at the start time and at the end of every step.
+ *
+ * shape = 2: von Karman turbulence instead (gustrom_turbulence.c): station i sees
+ * r(tau_i) u(tau_i), tau_i = t - t_start - (x_1 - x_i) / U_inf, in gust.w (direction 1) or gust.v
+ * (direction 2; the oblique direction 3 is refused);
+ * gust.U_ds = gust.H = 0 and gust.sigma = sigma, or U_sigma = U_sigma_ref(altitude) F_g for sigma = 0.
  *
  * Besides the checks of the Python slave, every gust arrival time t_i must lie within
  * |t_i| <= GR_T_MAX: beyond it a double resolves time more coarsely than 1e-10 s and the gust's
  * position is no longer physical (e.g. t_start = -1e308 would never arrive).
  *
- * Payload: gustrom_values.h (n_stations >= 1, the start values of the 13 + n parameters).
+ * Payload: gustrom_values.h (n_stations >= 1, the start values of the 21 + n parameters).
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "gustrom_turbulence.h"
 #include "gustrom_values.h"
 
 #define GR_PI 3.14159265358979323846
@@ -36,6 +43,8 @@
 #define UP_GUST_SIGN (-1.0)      /* w = -U: an up-gust in z-down axes */
 #define SQRT_HALF 0.70710678118654752440   /* cos 45 deg = sin 45 deg: the oblique gust's split */
 #define Z_MO_LIMIT 76200.0       /* m: Z_mo at which F_gz reaches 0 */
+#define SHAPE_ONE_MINUS_COSINE 1.0
+#define SHAPE_TURBULENCE 2.0
 
 /* ISA (gustrom/core/atmosphere.py, ISO 2533) */
 #define T_SEA_LEVEL 288.15
@@ -48,7 +57,8 @@
 
 /* Parameters (value reference - 1), then station.x[1..n]; outputs gust.U_ds, gust.H, then
  * gust.w, gust.w_dot, gust.v, gust.v_dot (n each). */
-enum { H, L, FG, MLW, MTOW, MZFW, ZMO, ALTITUDE, AIRSPEED, AMPLITUDE, DIRECTION, T_START, ANY_LENGTH, STATION };
+enum { H, L, FG, MLW, MTOW, MZFW, ZMO, ALTITUDE, AIRSPEED, AMPLITUDE, DIRECTION, T_START, ANY_LENGTH,
+       SHAPE, SEED, SIGMA, TURBULENCE_SCALE, OMEGA_MIN, OMEGA_MAX, COMPONENTS, FADE, STATION };
 
 static const GrGroup GROUPS[] = {
     {"H", 1, GR_REAL, GR_PARAMETER}, {"L", 1, GR_REAL, GR_PARAMETER}, {"Fg", 1, GR_REAL, GR_PARAMETER},
@@ -56,10 +66,15 @@ static const GrGroup GROUPS[] = {
     {"Zmo", 1, GR_REAL, GR_PARAMETER}, {"altitude", 1, GR_REAL, GR_PARAMETER},
     {"airspeed", 1, GR_REAL, GR_PARAMETER}, {"amplitude", 1, GR_REAL, GR_PARAMETER},
     {"direction", 1, GR_INTEGER, GR_PARAMETER}, {"t_start", 1, GR_REAL, GR_PARAMETER},
-    {"allow_any_length", 1, GR_BOOLEAN, GR_PARAMETER}, {"station.x", GR_STATIONS, GR_REAL, GR_PARAMETER},
+    {"allow_any_length", 1, GR_BOOLEAN, GR_PARAMETER}, {"shape", 1, GR_INTEGER, GR_PARAMETER},
+    {"seed", 1, GR_INTEGER, GR_PARAMETER}, {"sigma", 1, GR_REAL, GR_PARAMETER},
+    {"turbulence_scale", 1, GR_REAL, GR_PARAMETER}, {"omega_min", 1, GR_REAL, GR_PARAMETER},
+    {"omega_max", 1, GR_REAL, GR_PARAMETER}, {"components", 1, GR_INTEGER, GR_PARAMETER},
+    {"fade", 1, GR_REAL, GR_PARAMETER}, {"station.x", GR_STATIONS, GR_REAL, GR_PARAMETER},
     {"gust.U_ds", 1, GR_REAL, GR_OUTPUT}, {"gust.H", 1, GR_REAL, GR_OUTPUT},
     {"gust.w", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.w_dot", GR_STATIONS, GR_REAL, GR_OUTPUT},
-    {"gust.v", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.v_dot", GR_STATIONS, GR_REAL, GR_OUTPUT}};
+    {"gust.v", GR_STATIONS, GR_REAL, GR_OUTPUT}, {"gust.v_dot", GR_STATIONS, GR_REAL, GR_OUTPUT},
+    {"gust.sigma", 1, GR_REAL, GR_OUTPUT}};
 static const GrLayout LAYOUT = {GROUPS, sizeof GROUPS / sizeof GROUPS[0], 0, MAX_STATIONS, 0};
 
 typedef struct {
@@ -67,6 +82,11 @@ typedef struct {
     double h_start;              /* H's start value: an H equal to it counts as not set */
     double h, u_ds;              /* gust gradient and design velocity of the parameters (prepare) */
     double t_out;                /* time of the outputs in v */
+    double sigma;                /* RMS turbulence velocity of the parameters (prepare, turbulence) */
+    GrTurbulence turbulence;     /* its cosines (prepare, turbulence) */
+    double delay[MAX_STATIONS];  /* d_i = (x_1 - x_i) / U_inf (prepare, turbulence) */
+    double *table;               /* gr_turbulence_delays's table (owned), table_size doubles */
+    size_t table_size;
 } Gust;
 
 /* ------------------------------------------------------------------------------------------ */
@@ -129,6 +149,19 @@ static int alleviation_factor(const double *p, double *fg, GrMsg *msg)
     return 1;
 }
 
+/* CS-25.341(b)(3)(i) U_sigma_ref (m/s TAS): 27.43 at 0 m, linear to 24.08 at 7315 m, constant to 18288 m;
+ * 0 with msg outside 0..18288 m (gustrom/core/turbulence.py). */
+static int reference_turbulence_intensity(double altitude, double *u_ref, GrMsg *msg)
+{
+    if (!(altitude >= 0.0 && altitude <= 18288.0)) {
+        gr_msg(msg, "altitude %.17g m is outside the CS-25 turbulence range [0, 18288] m (give an explicit 'sigma' "
+               "instead)", altitude);
+        return 0;
+    }
+    *u_ref = altitude <= 7315.0 ? 27.43 + (24.08 - 27.43) * (altitude - 0.0) / (7315.0 - 0.0) : 24.08;
+    return 1;
+}
+
 /* ------------------------------------------------------------------------------------------ */
 /* parameters                                                                                  */
 /* ------------------------------------------------------------------------------------------ */
@@ -155,16 +188,90 @@ static int gust_gradient(const Gust *g, double *h, GrMsg *msg)
     return 1;
 }
 
-/* Check the parameters (in the order of the Python slave) and derive H and U_ds; 0 with msg. */
+/* The station delays and the table of the frozen field (allocated when it grows); 0 with msg. */
+static int frozen_field(Gust *g, GrMsg *msg)
+{
+    const double *x = g->v.value + STATION;
+    const uint32_t n = g->v.n_stations;
+    const size_t size = gr_turbulence_table_size(&g->turbulence, n);
+    uint32_t i;
+    for (i = 0; i < n; i++)
+        g->delay[i] = (x[0] - x[i]) / g->v.value[AIRSPEED];
+    if (size > g->table_size) {
+        free(g->table);
+        g->table_size = 0;
+        g->table = (double *)malloc(size * sizeof(double));
+        if (g->table == NULL) {
+            gr_msg(msg, "out of memory for the turbulence table of %lu doubles", (unsigned long)size);
+            return 0;
+        }
+        g->table_size = size;
+    }
+    gr_turbulence_delays(&g->turbulence, g->delay, n, g->table);
+    return 1;
+}
+
+/* Check the turbulence parameters and derive sigma, the cosines and the frozen field; 0 with msg. */
+static int prepare_turbulence(Gust *g, GrMsg *msg)
+{
+    const double *p = g->v.value;
+    double fg, u_ref;
+    if (p[DIRECTION] == 3.0) {
+        gr_msg(msg, "'direction' = 3 (oblique) is a '1-cos' gust direction: turbulence takes 1 (vertical) or 2 "
+               "(lateral)");
+        return 0;
+    }
+    if (p[SIGMA] < 0.0) {
+        gr_msg(msg, "'sigma' must be >= 0 (0 = CS-25 U_sigma), got %.17g m/s", p[SIGMA]);
+        return 0;
+    }
+    if (p[SIGMA] > 0.0) {
+        g->sigma = p[SIGMA];
+    } else {                     /* U_sigma = U_sigma_ref F_g */
+        fg = p[FG];
+        if ((fg <= 0.0 && !alleviation_factor(p, &fg, msg))
+            || !reference_turbulence_intensity(p[ALTITUDE], &u_ref, msg))
+            return 0;
+        g->sigma = u_ref * fg;
+    }
+    if (!(p[TURBULENCE_SCALE] > 0.0)) {
+        gr_msg(msg, "'turbulence_scale' must be > 0, got %.17g m", p[TURBULENCE_SCALE]);
+        return 0;
+    }
+    if (!(p[COMPONENTS] >= 2.0 && p[COMPONENTS] <= GR_TURBULENCE_MAX)) {
+        gr_msg(msg, "'components' must be in 2..%u, got %.17g", GR_TURBULENCE_MAX, p[COMPONENTS]);
+        return 0;
+    }
+    if (!(p[OMEGA_MIN] > 0.0 && p[OMEGA_MIN] < p[OMEGA_MAX])) {
+        gr_msg(msg, "'omega_min' = %.17g rad/s and 'omega_max' = %.17g rad/s must satisfy 0 < omega_min < omega_max",
+               p[OMEGA_MIN], p[OMEGA_MAX]);
+        return 0;
+    }
+    if (!(p[FADE] >= 0.0)) {
+        gr_msg(msg, "'fade' must be >= 0, got %.17g s", p[FADE]);
+        return 0;
+    }
+    gr_turbulence_components(&g->turbulence, (int32_t)p[SEED], g->sigma, p[AIRSPEED], p[OMEGA_MIN], p[OMEGA_MAX],
+                             (uint32_t)p[COMPONENTS], p[TURBULENCE_SCALE]);
+    return frozen_field(g, msg);
+}
+
+/* Check the parameters (in the order of the Python slave) and derive H and U_ds, or sigma and the
+ * cosines of the turbulence; 0 with msg. */
 static int prepare(Gust *g, GrMsg *msg)
 {
     const double *p = g->v.value, *x = p + STATION;
     const uint32_t n = g->v.n_stations;
+    const int discrete = p[SHAPE] == SHAPE_ONE_MINUS_COSINE;
     double fg, u_ref;
     uint32_t i;
     if (g->v.prepared)
         return 1;
-    if (!gust_gradient(g, &g->h, msg))
+    if (!discrete && p[SHAPE] != SHAPE_TURBULENCE) {
+        gr_msg(msg, "'shape' must be 1 ('1-cos' gust) or 2 (von Karman turbulence), got %.17g", p[SHAPE]);
+        return 0;
+    }
+    if (discrete && !gust_gradient(g, &g->h, msg))
         return 0;
     if (!(p[AIRSPEED] > 0.0)) {
         gr_msg(msg, "'airspeed' must be > 0, got %.17g m/s", p[AIRSPEED]);
@@ -193,7 +300,10 @@ static int prepare(Gust *g, GrMsg *msg)
             return 0;
         }
     }
-    if (p[AMPLITUDE] != 0.0) {
+    if (!discrete) {
+        if (!prepare_turbulence(g, msg))
+            return 0;
+    } else if (p[AMPLITUDE] != 0.0) {
         g->u_ds = p[AMPLITUDE];
     } else {                     /* U_ds = U_ref F_g (H / 107 m)^(1/6), EAS -> TAS */
         fg = p[FG];
@@ -208,7 +318,26 @@ static int prepare(Gust *g, GrMsg *msg)
 /* ------------------------------------------------------------------------------------------ */
 /* outputs                                                                                     */
 /* ------------------------------------------------------------------------------------------ */
-/* The outputs at time t into out (gust.U_ds, gust.H, w, w_dot, v, v_dot). */
+/* The turbulence's outputs at time t (gust.U_ds = gust.H = 0, gust.sigma = sigma): station i at
+ * tau_i = t - t_start - d_i, d_i = (x_1 - x_i) / U_inf. */
+static void evaluate_turbulence(const Gust *g, double t, double *out)
+{
+    const double *p = g->v.value;
+    const uint32_t n = g->v.n_stations;
+    const int vertical = p[DIRECTION] == 1.0;
+    double *w = out + 2, *w_dot = w + n, *v = w_dot + n, *v_dot = v + n;
+    out[0] = out[1] = 0.0;
+    out[2 + 4 * n] = g->sigma;
+    if (vertical) {
+        gr_turbulence_field(&g->turbulence, g->table, g->delay, n, t - p[T_START], p[FADE], w, w_dot);
+        memset(v, 0, 2 * n * sizeof(double));
+    } else {
+        gr_turbulence_field(&g->turbulence, g->table, g->delay, n, t - p[T_START], p[FADE], v, v_dot);
+        memset(w, 0, 2 * n * sizeof(double));
+    }
+}
+
+/* The outputs at time t into out (gust.U_ds, gust.H, w, w_dot, v, v_dot, gust.sigma). */
 static void evaluate(const Gust *g, double t, double *out)
 {
     const double *p = g->v.value, *x = p + STATION;
@@ -219,8 +348,13 @@ static void evaluate(const Gust *g, double t, double *out)
     const double cw = W_OF[(int)p[DIRECTION] - 1], cv = V_OF[(int)p[DIRECTION] - 1];
     double *w = out + 2, *w_dot = w + n, *v = w_dot + n, *v_dot = v + n;
     uint32_t i;
+    if (p[SHAPE] == SHAPE_TURBULENCE) {
+        evaluate_turbulence(g, t, out);
+        return;
+    }
     out[0] = u_ds;
     out[1] = h;
+    out[2 + 4 * n] = 0.0;
     for (i = 0; i < n; i++) {
         const double s = speed * (t - p[T_START]) - (x[0] - x[i]);
         double u = 0.0, du = 0.0;
@@ -300,6 +434,13 @@ static GrStatus step(void *model, double t, double h, GrMsg *msg)
     return GR_OK;
 }
 
-const GrBlock gr_gust_generator_block = {GR_BLOCK_GUST_GENERATOR, "GustGenerator", create, gr_values_destroy,
+static void destroy(void *model)
+{
+    if (model != NULL)
+        free(((Gust *)model)->table);
+    gr_values_destroy(model);
+}
+
+const GrBlock gr_gust_generator_block = {GR_BLOCK_GUST_GENERATOR, "GustGenerator", create, destroy,
                                          gr_values_variables, gr_values_reset, gr_values_set, get, start, step,
                                          gr_values_state_size, gr_values_save, gr_values_load};
