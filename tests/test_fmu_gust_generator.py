@@ -167,6 +167,7 @@ BAD = [
     ({"shape": 2, "omega_max": 0.005}, "'omega_max'"),
     ({"shape": 2, "fade": -0.1}, "'fade'"),
     ({"shape": 2, "turbulence_scale": 0.0}, "'turbulence_scale'"),
+    ({"shape": 2, "direction": 3}, "'direction' = 3 (oblique) is a '1-cos' gust direction"),
     ({"shape": 2, "sigma": float("inf")}, "'sigma'"),
 ]
 

@@ -167,6 +167,7 @@ def test_turbulence_parameters_are_checked_as_the_pythonfmu_fmu_checks_them(gust
                                                             "[0, 18288] m (give an explicit 'sigma' instead)"),
                         ({"shape": 2, "MZFW": 0.0}, "'MZFW' must be finite and > 0"),
                         ({"shape": 2, "turbulence_scale": -762.0}, "'turbulence_scale' must be > 0"),
+                        ({"shape": 2, "direction": 3}, "'direction' = 3 (oblique) is a '1-cos' gust direction"),
                         ({"shape": 2, "components": 1}, "'components' must be in 2..4096, got 1"),
                         ({"shape": 2, "components": 5000}, "'components' must be in 2..4096, got 5000"),
                         ({"shape": 2, "omega_min": 2.0, "omega_max": 1.0}, "'omega_min' = 2 rad/s and 'omega_max' = "
