@@ -16,8 +16,10 @@ reference's column names and units (``OUT/reference/<case>.csv``):
 
 * coupled: every column, from CoupledGustROM's outputs (:data:`gustrom.core.signals.COUPLED_ROM_VARIABLES`);
 * split, from FlightDynamics6DOF (trimmed level flight: stability axes = Earth axes at t = 0):
-  x = x_E − U₀t, y = y_E, z = z_E + h₀; φ, θ − α₀, ψ; ẋ, ẏ, ż = R_eb ν − (U₀, 0, 0); the Euler
-  angle rates from (p, q, r); F, M = ``loads.F``/``loads.M`` (complete perturbation loads, with
+  x = x_E − U₀t, y = y_E, z = z_E + h₀; (φ, θ, ψ) the rotation vector from the trim attitude in
+  Earth axes (:func:`attitude_perturbation`); ẋ, ẏ, ż = R_eb ν − (U₀, 0, 0); (φ̇, θ̇, ψ̇) = R_eb (p, q, r),
+  the angular velocity in Earth axes (the FOM's small rotations about the stability axes: the Euler
+  heading rate would differ by φ̇ sin α₀); F, M = ``loads.F``/``loads.M`` (complete perturbation loads, with
   the apparent mass); load_factor = −ΔF_z/(m g) (the FOM's aerodynamic increment). CL, Cm and the
   generalised forces are not reconstructed for the split system (GustROM's own CL, Cm, gaf
   exclude the apparent mass and the turning of the trim loads); the monitoring-station loads
@@ -28,7 +30,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -36,9 +38,10 @@ from gustrom.builder.pipeline.documents import BuildSummary
 from gustrom.builder.pipeline.output import read_manifest
 from gustrom.core import gust
 from gustrom.core.errors import InputError
-from gustrom.core.kinematics import earth_from_body, euler_rates
+from gustrom.core.kinematics import earth_from_body, quaternion_from_euler, quaternion_multiply
 from gustrom.core.linear_model import LinearModel
-from gustrom.core.signals import SIGNALS, Signal, coupled_rom_variables, station_signals
+from gustrom.core.gust import DIRECTION_CODES
+from gustrom.core.signals import SIGNALS, Signal, coupled_rom_variables, gust_directions, station_signals
 from gustrom.core.trace import Trace, read_csv
 
 from gustrom.builder.export.fmu_sets import BLOCK_NAMES, FOLDERS
@@ -56,9 +59,11 @@ FMU_SETS = ("native", "python")
 MASTERS = ("fmpy", "compiled", "libcosim")
 #: The calling order each master runs unless told (libcosim has only its own, :mod:`.libcosim_master`).
 DEFAULT_SCHEME = {"fmpy": "jacobi", "compiled": "jacobi", "libcosim": LIBCOSIM_SCHEME}
-#: Compared quantities (FOM column names) by gust direction: pitch rate, load factor, F_z, M_y.
+#: Compared quantities (FOM column names) by gust direction: pitch rate, load factor, F_z, M_y (vertical); roll
+#: and yaw rates, F_y, M_x, M_z (lateral); both sets for the gust from 45° (oblique).
 QUANTITIES = {"vertical": ("theta_dot", "load_factor", "Fz", "My"),
               "lateral": ("phi_dot", "psi_dot", "Fy", "Mx", "Mz")}
+QUANTITIES["oblique"] = QUANTITIES["vertical"] + QUANTITIES["lateral"]
 SPLIT_COLUMNS = ("x", "y", "z", "phi", "theta", "psi", "x_dot", "y_dot", "z_dot", "phi_dot", "theta_dot",
                  "psi_dot", "Fx", "Fy", "Fz", "Mx", "My", "Mz", "load_factor")
 
@@ -135,7 +140,8 @@ class GustSystem:
         """Parameters of each FMU for ``case`` (the rest keep the build's start values)."""
         values: dict[str, dict[str, float]] = {}
         if case.kind != "initial":
-            values["GustGenerator"] = {"H": case.H, "amplitude": case.amplitude, "t_start": case.gust_front_s}
+            values["GustGenerator"] = {"H": case.H, "amplitude": case.amplitude, "t_start": case.gust_front_s,
+                                       "direction": DIRECTION_CODES[case.direction]}
         if case.initial:
             if system == "split":
                 index = {"phi": 1, "theta": 2, "psi": 3}
@@ -201,15 +207,14 @@ class GustSystem:
         tr = self.trim
         t = r.time
         pos = np.column_stack([r[fd, f"position[{i}]"] for i in (1, 2, 3)])
-        eul = np.column_stack([r[fd, f"euler[{i}]"] for i in (1, 2, 3)])
         quat = np.column_stack([r[fd, f"quaternion[{i}]"] for i in (1, 2, 3, 4)])
         nu = np.column_stack([r[fd, f"velocity[{i}]"] for i in (1, 2, 3)])
         pqr = np.column_stack([r[fd, f"rates[{i}]"] for i in (1, 2, 3)])
         v_e = earth_from_body(quat, nu)
         cols = {"x": pos[:, 0] - tr["U0"] * t, "y": pos[:, 1], "z": pos[:, 2] + tr["altitude0"],
-                "phi": eul[:, 0], "theta": eul[:, 1] - tr["alpha0"], "psi": eul[:, 2],
                 "x_dot": v_e[:, 0] - tr["U0"], "y_dot": v_e[:, 1], "z_dot": v_e[:, 2]}
-        cols.update(zip(("phi_dot", "theta_dot", "psi_dot"), euler_rates(eul, pqr).T))
+        cols.update(zip(("phi", "theta", "psi"), attitude_perturbation(quat, tr["alpha0"]).T))
+        cols.update(zip(("phi_dot", "theta_dot", "psi_dot"), earth_from_body(quat, pqr).T))
         for i, ax in enumerate("xyz", start=1):
             cols[f"F{ax}"] = r[fd, f"loads.F[{i}]"]
             cols[f"M{ax}"] = r[fd, f"loads.M[{i}]"]
@@ -234,7 +239,7 @@ def read_cases(out: Path, summary: BuildSummary) -> list[Case]:
         time = np.loadtxt(ref, delimiter=",", skiprows=1, usecols=0)
         cases.append(Case(c.name, c.title, c.kind, ref, float(time[-1]), float(time[1] - time[0]),
                           c.H_m, c.amplitude_m_s, c.gust_front_s, dict(c.initial),
-                          t_from.get(c.name, 0.0), gated=c.kind != "nonlinear"))
+                          t_from.get(c.name, 0.0), gated=c.kind != "nonlinear", direction=c.direction))
     return cases
 
 
@@ -243,23 +248,42 @@ def in_process_rom_trace(gs: GustSystem, case: Case) -> Trace:
     case's gust at its stations."""
     model = LinearModel.load(gs.out / "rom" / "rom_combined.npz")
     t = np.arange(0.0, case.t_end + 1e-9, case.dt)
-    g, g_dot = station_gust(gs, case, model.extras["station_x"], t)
+    g, g_dot = station_gust(gs, case, model.extras["station_x"], t, gust_directions(model.info["direction"]))
     return model.simulate(g, g_dot, case.dt, hold="rate")
 
 
-def station_gust(gs: GustSystem, case: Case, station_x: np.ndarray, time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The case's '1-cos' up-gust w and ẇ (n_t, n_stations) at the stations (:mod:`gustrom.core.gust`,
-    the build's timing: the front reaches the most forward station at ``case.gust_front_s``)."""
+def station_gust(gs: GustSystem, case: Case, station_x: np.ndarray, time: np.ndarray,
+                 directions: Sequence[str] = ("vertical",)) -> tuple[np.ndarray, np.ndarray]:
+    """The case's '1-cos' gust at the stations (:mod:`gustrom.core.gust`, the build's timing: the front reaches the
+    most forward station at ``case.gust_front_s``) as the inputs of a ROM taking ``directions``: w and ẇ
+    (n_t, n_stations), then v and v̇, as the GustGenerator makes them (:data:`gustrom.core.gust.DIRECTION_COMPONENTS`)."""
     speed = gs.trim["U0"]
     s = gust.penetration(np.asarray(time, float)[:, None], station_x, np.max(station_x), speed, case.gust_front_s)
     u, du_ds = gust.one_minus_cosine(s, case.H, case.amplitude)
-    return gust.UP_GUST_SIGN * u, gust.UP_GUST_SIGN * speed * du_ds
+    factor = dict(zip(("vertical", "lateral"), gust.DIRECTION_COMPONENTS[case.direction]))
+    return (np.hstack([factor[d] * u for d in directions]),
+            np.hstack([factor[d] * speed * du_ds for d in directions]))
+
+
+def attitude_perturbation(quat: np.ndarray, alpha0: float) -> np.ndarray:
+    """(n, 3) rotation vectors, in Earth axes (= the trimmed stability axes of level flight), from the trim
+    attitude (pitch α₀) to the body → Earth quaternions ``quat`` (n, 4): the FOM's (φ, θ, ψ) to first order.
+
+    q_rel = q ⊗ q₀⁻¹ is the rotation in Earth axes; its vector is 2 atan2(|v|, w) v/|v| for q_rel = (w, v).
+    """
+    q0 = quaternion_from_euler((0.0, alpha0, 0.0))
+    rel = quaternion_multiply(np.asarray(quat, float), np.array([q0[0], -q0[1], -q0[2], -q0[3]]))
+    rel = rel * np.where(rel[:, :1] < 0.0, -1.0, 1.0)           # the shorter way round
+    v = rel[:, 1:]
+    norm = np.linalg.norm(v, axis=1)
+    scale = np.where(norm > 0.0, 2.0 * np.arctan2(norm, rel[:, 0]) / np.where(norm > 0.0, norm, 1.0), 2.0)
+    return v * scale[:, None]
 
 
 def split_record(stations: tuple[tuple[str, str], ...] = ()) -> list[tuple[str, str]]:
     """The FlightDynamics6DOF outputs a split run records (with the loads of the monitoring ``stations``)."""
     fd = "FlightDynamics6DOF"
-    names = [f"position[{i}]" for i in (1, 2, 3)] + [f"euler[{i}]" for i in (1, 2, 3)]
+    names = [f"position[{i}]" for i in (1, 2, 3)]
     names += [f"quaternion[{i}]" for i in (1, 2, 3, 4)] + [f"velocity[{i}]" for i in (1, 2, 3)]
     names += [f"rates[{i}]" for i in (1, 2, 3)] + [f"loads.F[{i}]" for i in (1, 2, 3)]
     names += [f"loads.M[{i}]" for i in (1, 2, 3)] + [s.name for s in station_signals(stations)]

@@ -11,12 +11,14 @@
  *   R1 = MLW / MTOW,  R2 = MZFW / MTOW.
  *
  * Outputs: gust.U_ds, gust.H, and per station gust.w = -U, gust.w_dot (direction 1, vertical) or
- * gust.v = +U, gust.v_dot (direction 2, lateral); the other pair 0; gust.sigma = 0. They are a
- * function of the parameters and the time only, evaluated at the start time and at the end of
- * every step.
+ * gust.v = +U, gust.v_dot (direction 2, lateral), the other pair 0, or both pairs, from 45 deg:
+ * gust.w = -U / sqrt(2), gust.v = +U / sqrt(2) and their rates (direction 3, oblique;
+ * gustrom.core.gust.DIRECTION_COMPONENTS); gust.sigma = 0. They are a function of the
+ * parameters and the time only, evaluated at the start time and at the end of every step.
  *
  * shape = 2: von Karman turbulence instead (gustrom_turbulence.c): station i sees
- * r(tau_i) u(tau_i), tau_i = t - t_start - (x_1 - x_i) / U_inf, in gust.w (direction 1) or gust.v;
+ * r(tau_i) u(tau_i), tau_i = t - t_start - (x_1 - x_i) / U_inf, in gust.w (direction 1) or gust.v
+ * (direction 2; the oblique direction 3 is refused);
  * gust.U_ds = gust.H = 0 and gust.sigma = sigma, or U_sigma = U_sigma_ref(altitude) F_g for sigma = 0.
  *
  * Besides the checks of the Python slave, every gust arrival time t_i must lie within
@@ -39,6 +41,7 @@
 #define H_MAX 107.0
 #define H_L_RTOL 1e-12           /* an explicit H equal to L / 2 within this counts as equal */
 #define UP_GUST_SIGN (-1.0)      /* w = -U: an up-gust in z-down axes */
+#define SQRT_HALF 0.70710678118654752440   /* cos 45 deg = sin 45 deg: the oblique gust's split */
 #define Z_MO_LIMIT 76200.0       /* m: Z_mo at which F_gz reaches 0 */
 #define SHAPE_ONE_MINUS_COSINE 1.0
 #define SHAPE_TURBULENCE 2.0
@@ -213,6 +216,11 @@ static int prepare_turbulence(Gust *g, GrMsg *msg)
 {
     const double *p = g->v.value;
     double fg, u_ref;
+    if (p[DIRECTION] == 3.0) {
+        gr_msg(msg, "'direction' = 3 (oblique) is a '1-cos' gust direction: turbulence takes 1 (vertical) or 2 "
+               "(lateral)");
+        return 0;
+    }
     if (p[SIGMA] < 0.0) {
         gr_msg(msg, "'sigma' must be >= 0 (0 = CS-25 U_sigma), got %.17g m/s", p[SIGMA]);
         return 0;
@@ -269,8 +277,8 @@ static int prepare(Gust *g, GrMsg *msg)
         gr_msg(msg, "'airspeed' must be > 0, got %.17g m/s", p[AIRSPEED]);
         return 0;
     }
-    if (p[DIRECTION] != 1.0 && p[DIRECTION] != 2.0) {
-        gr_msg(msg, "'direction' must be 1 (vertical) or 2 (lateral), got %.17g", p[DIRECTION]);
+    if (p[DIRECTION] != 1.0 && p[DIRECTION] != 2.0 && p[DIRECTION] != 3.0) {
+        gr_msg(msg, "'direction' must be 1 (vertical), 2 (lateral) or 3 (oblique, 45 deg), got %.17g", p[DIRECTION]);
         return 0;
     }
     if (p[FG] > 1.0) {
@@ -335,7 +343,9 @@ static void evaluate(const Gust *g, double t, double *out)
     const double *p = g->v.value, *x = p + STATION;
     const double h = g->h, u_ds = g->u_ds, speed = p[AIRSPEED];
     const uint32_t n = g->v.n_stations;
-    const int vertical = p[DIRECTION] == 1.0;
+    /* (w, v) per unit U of directions 1, 2, 3 */
+    static const double W_OF[3] = {UP_GUST_SIGN, 0.0, UP_GUST_SIGN * SQRT_HALF}, V_OF[3] = {0.0, 1.0, SQRT_HALF};
+    const double cw = W_OF[(int)p[DIRECTION] - 1], cv = V_OF[(int)p[DIRECTION] - 1];
     double *w = out + 2, *w_dot = w + n, *v = w_dot + n, *v_dot = v + n;
     uint32_t i;
     if (p[SHAPE] == SHAPE_TURBULENCE) {
@@ -353,15 +363,10 @@ static void evaluate(const Gust *g, double t, double *out)
             u = 0.5 * u_ds * (1.0 - cos(arg));
             du = 0.5 * u_ds * (GR_PI / h) * sin(arg) * speed;
         }
-        if (vertical) {          /* 0.0 + keeps +0.0 outside the gust */
-            w[i] = 0.0 + UP_GUST_SIGN * u;
-            w_dot[i] = 0.0 + UP_GUST_SIGN * du;
-            v[i] = v_dot[i] = 0.0;
-        } else {
-            w[i] = w_dot[i] = 0.0;
-            v[i] = u;
-            v_dot[i] = du;
-        }
+        w[i] = 0.0 + cw * u;     /* 0.0 + keeps +0.0 outside the gust */
+        w_dot[i] = 0.0 + cw * du;
+        v[i] = 0.0 + cv * u;
+        v_dot[i] = 0.0 + cv * du;
     }
 }
 
