@@ -88,7 +88,9 @@ def test_split_system_connections_and_trim(system) -> None:
     n_g = system.summary.rom.gust_stations
     pairs = {(c.source, c.target) for c in conns}
     assert pairs == {("GustGenerator", "GustROM"), ("FlightDynamics6DOF", "GustROM"), ("GustROM", "FlightDynamics6DOF")}
-    assert len(conns) == 4 * n_g + 12 + 6          # vertical and lateral gust + rates, motion + its rates, loads
+    n_loads = 6 * len(system.stations)            # GustROM's aero.<station>.<component>
+    assert n_loads == 36
+    assert len(conns) == 4 * n_g + 12 + 6 + n_loads  # vertical and lateral gust + rates, motion + its rates, loads
     trace, _ = system.run("split", case, t_end=0.1)
     assert abs(trace.columns["Fz"][0]) < 1e-6 * np.max(np.abs(trace.columns["Fz"]))  # trimmed at t = 0: no perturbation
     assert abs(trace.columns["theta"][0]) < 1e-12 and abs(trace.columns["x"][0]) < 1e-9

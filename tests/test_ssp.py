@@ -78,14 +78,18 @@ def test_ssd_valid_and_complete(system) -> None:
     assert n_g == _count(fmus["GustGenerator"], "output", "gust.w[") == _count(fmus["GustROM"], "input", "gust.v[") > 0
     found = {(c.startElement, c.startConnector, c.endElement, c.endConnector)
              for c in ssd.system.connections}
-    # vertical and lateral gust and their rates; motion and its rates; loads
-    assert len(ssd.system.connections) == len(found) == 4 * n_g + 12 + 6
+    stations = [v.name for v in read_model_description(str(fmus["FlightDynamics6DOF"])).modelVariables
+                if v.causality == "input" and v.name.count(".") == 2]       # aero.<station>.<component>
+    assert len(stations) == 36                                              # the default aircraft's 6 stations
+    # vertical and lateral gust and their rates; motion and its rates; loads; the station loads
+    assert len(ssd.system.connections) == len(found) == 4 * n_g + 12 + 6 + len(stations)
     expected = ({("GustGenerator", f"gust.{k}[{i}]", "GustROM", f"gust.{k}[{i}]")
                  for k in ("w", "w_dot", "v", "v_dot") for i in range(1, n_g + 1)}
                 | {("FlightDynamics6DOF", f"motion.{k}[{i}]", "GustROM", f"motion.{k}[{i}]")
                    for k in ("dV", "omega", "dV_dot", "omega_dot") for i in (1, 2, 3)}
                 | {("GustROM", f"aero.{k}[{i}]", "FlightDynamics6DOF", f"aero.{k}[{i}]")
-                   for k in ("F", "M") for i in (1, 2, 3)})
+                   for k in ("F", "M") for i in (1, 2, 3)}
+                | {("GustROM", name, "FlightDynamics6DOF", name) for name in stations})
     assert found == expected == set(conns)
     # fmpy parses the inline parameter set (but its simulate_ssp does not apply it)
     (binding,) = ssd.system.elements[0].parameterBindings

@@ -264,7 +264,7 @@ def envelope(loads: list[str], units: list[str], one_g: np.ndarray, by_direction
              grads: np.ndarray, time_s: np.ndarray) -> list[EnvelopeRow]:
     """The envelope of every load over directions, senses and gradients (module docstring, step 3)."""
     peaks = np.max([np.maximum(np.abs(e.high), np.abs(e.low)).max(axis=1) for e in by_direction.values()], axis=0)
-    live = excited(peaks, units)
+    live = excited(peaks, units, loads)
     rows = []
     for i, q in enumerate(loads):
         best_max, best_min = None, None
@@ -300,7 +300,7 @@ def spot_check(fom: FullOrderModel, direction: str, H: float, U: float, loads: l
                        progress=f"FOM spot check, {direction} H = {H:.4g} m")
     seconds = time.perf_counter() - t
     fom_inc = np.column_stack([ref.columns[q] for q in loads])
-    live = excited(np.abs(fom_inc).max(axis=0), units)
+    live = excited(np.abs(fom_inc).max(axis=0), units, loads)
     rows = []
     for i in np.flatnonzero(live):
         m = error_metrics(time_s, fom_inc[:, i], rom[:, i])

@@ -56,7 +56,7 @@ def live_loads(result: Sweep, direction: str) -> set[str]:
     """The loads a gust of ``direction`` excites (increment ≥ NOT_EXCITED of the largest of its unit)."""
     ext = result.extremes[direction]
     peaks = np.maximum(np.abs(ext.high), np.abs(ext.low)).max(axis=1)
-    return {q for q, on in zip(result.loads, excited(peaks, result.units)) if on}
+    return {q for q, on in zip(result.loads, excited(peaks, result.units, result.loads)) if on}
 
 
 def plans(result: Sweep) -> Plan:
