@@ -29,6 +29,7 @@ def test_summary_round_trip_keeps_the_documented_fields():
         for key in ("H_m", "amplitude_m_s", "gust_front_s"):
             c.setdefault(key, None)
         c.setdefault("initial", {})
+        c.setdefault("direction", "vertical")
     for m in expected["identification"]["modes"]:
         m.setdefault("residual", None)
     expected["identification"].update(bi_orthonormality_error_raw=None, origin_block_invariance=None)
