@@ -254,7 +254,10 @@ def test_coarse_build_gates_every_station_load_and_the_fmus_keep_their_outputs(c
     for case in cases:
         compared = {r.quantity for r in gated if r.case == case}
         assert {f"{n}.{c}" for n in WING_STATIONS for c in ("shear", "bending", "torque")} <= compared, case
-        assert "vtail_root.shear" not in compared                  # a symmetry zero in a vertical gust
+        if not case.startswith(("lateral", "oblique")):
+            assert "vtail_root.shear" not in compared              # a symmetry zero in a vertical gust
+        else:
+            assert "vtail_root.shear" in compared                  # the fin's shear is what a lateral gust loads
     worst = max(gated, key=lambda r: max(r.peak_rel_error, r.nrmse))
     print(f"\n{len(gated)} gated station-load rows, worst {worst.case}/{worst.quantity}/{worst.rom}: "
           f"peak {100 * worst.peak_rel_error:.3f} %, NRMSE {100 * worst.nrmse:.3f} %")

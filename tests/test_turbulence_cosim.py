@@ -52,8 +52,24 @@ def test_bad_time_domain_requests_name_the_problem(coarse_build) -> None:
     out, _ = coarse_build
     with pytest.raises(InputError, match="settling time"):
         tc.run_time_domain(out, settle=100.0, t_end=50.0)
-    with pytest.raises(InputError, match="lateral"):
-        tc.run_time_domain(out, "lateral", t_end=1.0, settle=0.0)
+    with pytest.raises(InputError, match="gust direction must be one of vertical, lateral; got 'sideways'"):
+        tc.run_time_domain(out, "sideways", t_end=1.0, settle=0.0)
+
+
+@pytest.mark.slow
+def test_co_simulated_lateral_load_rms_matches_a_bar_sigma(coarse_build) -> None:
+    """The lateral gust (GustGenerator direction 2, gust.v) through CoupledGustROM, 600 s at 5 ms, seed 7: every
+    excited load within 3 ε + 1 % of Ā σ and the realisation within 1 %. The lateral loads are carried by the
+    slow lateral-directional motion (B ≈ 0.08 Hz: ε ≈ 8 %, tolerances near 25 %; measured errors near 2 %), so
+    this run checks the wiring and the level, not the spectrum's fine shape."""
+    out, _ = coarse_build
+    run = tc.run_time_domain(out, "lateral", seed=7, t_end=600.0, h=0.005, settle=60.0)
+    rows = {r.quantity: r for r in run.rows}
+    assert {"Fy", "Mx", "Mz", "vtail_root.bending", "wing_root.bending"} <= set(rows) and "Fz" not in rows
+    assert [(r.quantity, r.rel_error, r.tolerance) for r in run.rows if not r.passed] == []
+    for r in run.rows:
+        assert r.realisation == pytest.approx(r.a_bar_sigma, rel=1e-2), r.quantity
+        assert r.rel_error < 0.05, r.quantity
 
 
 def test_bad_time_domain_options_exit_2_before_any_work(tmp_path, capsys) -> None:
