@@ -22,7 +22,6 @@ B = (∫G dω)² / (2π ∫G² dω) in Hz), its RMS with half that, ε = 1/(2√
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import fmpy
@@ -31,6 +30,7 @@ from tqdm import tqdm
 
 from gustrom.builder.export.fmu_sets import FOLDERS
 from gustrom.builder.export.system_structure import connect_by_name
+from gustrom.builder.pipeline.documents import TimeDomainRow, TimeDomainRun
 from gustrom.builder.pipeline.turbulence import Spectra, from_build
 from gustrom.core.errors import InputError
 from gustrom.core.gust_transfer import rom_gust_transfer
@@ -46,45 +46,6 @@ REPRESENTATION_TOL = 0.01      #: a realisation's line sum against Ā σ (strati
 SIGMAS = 3.0                   #: standard errors of the RMS estimate allowed
 DIRECTION_CODE = {"vertical": 1, "lateral": 2}
 GUST_OUTPUT = {"vertical": "gust.w", "lateral": "gust.v"}
-
-
-@dataclass(frozen=True)
-class TimeDomainRow:
-    """One load: co-simulated RMS, the realisation's stationary RMS, Ā σ, the relative error and its tolerance."""
-
-    quantity: str
-    unit: str
-    rms: float
-    realisation: float
-    a_bar_sigma: float
-    bandwidth_hz: float          # statistical bandwidth B of the load's PSD
-    rel_error: float             # |rms − Ā σ| / (Ā σ)
-    tolerance: float             # 3 / (2 √(B T)) + REPRESENTATION_TOL
-    deviation: float             # max |record − stationary response| / realisation, over the RMS window
-
-    @property
-    def passed(self) -> bool:
-        return self.rel_error <= self.tolerance
-
-
-@dataclass(frozen=True)
-class TimeDomainRun:
-    """A turbulence co-simulation of a build and its rows."""
-
-    direction: str
-    seed: int
-    sigma: float                 # m/s TAS
-    t_end: float
-    h: float
-    settle: float
-    n_components: int
-    omega_max: float             # rad/s
-    rows: list[TimeDomainRow]
-    wall_s: float
-
-    @property
-    def passed(self) -> bool:
-        return all(r.passed for r in self.rows)
 
 
 def statistical_bandwidth(omega: np.ndarray, h_abs: np.ndarray, speed: float) -> float:

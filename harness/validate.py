@@ -22,6 +22,9 @@ Also:
 * the build's SSP file ``OUT/system.ssp`` run through fmpy's ``simulate_ssp`` and through libcosim,
   each against the harness's own run of the same system in their calling order (Jacobi without
   refreshing feedthrough outputs), at the default step;
+* the von Kármán turbulence of every direction the build analysed (:mod:`.turbulence_cosim`: the GustGenerator's
+  random gust through CoupledGustROM, :data:`TURBULENCE_T_END` s): each excited load's RMS against Ā·σ of the
+  build's frequency-domain analysis, gated on its statistical tolerance;
 * the real-time factor of the split co-simulation at the default step and the time of the
   in-process ROM on the same case (:func:`gustrom.harness.benchmark_cosim.measure`, one run each).
 
@@ -48,6 +51,7 @@ from gustrom.builder.pipeline.report import FMU_CONVERGENCE_FIGURE, fmu_figure_n
 from gustrom.core.trace import Trace
 
 from .system import DEFAULT_SCHEME, MASTERS, QUANTITIES, SYSTEMS, BuildOutputError, Case, GustSystem
+from .turbulence_cosim import format_run, run_time_domain
 
 #: Gated tolerances on NRMSE and peak error (fractions), at 0.01 % gust amplitude.
 TOLERANCES = {"split vs FOM": 0.02, "coupled vs FOM": 0.01, "split vs coupled": 0.01,
@@ -67,6 +71,9 @@ MIN_ORDER = 0.8
 SSP_CASE = "gust_H58"
 TIMING_CASE = "gust_H58"
 SSP_T_END = 3.0                  #: s of flight in the SSP check (the H = 58 m gust has passed, the loads peaked)
+#: The von Kármán co-simulation of each turbulence direction of the build (:mod:`.turbulence_cosim`): seed, length
+#: and step of the run (its RMS from TURBULENCE_SETTLE on), as tests/test_turbulence_cosim.py gates them.
+TURBULENCE_SEED, TURBULENCE_T_END, TURBULENCE_STEP, TURBULENCE_SETTLE = 7, 600.0, 0.005, 60.0
 
 
 @dataclass
@@ -208,12 +215,20 @@ def run_validation(out: Path, *, convergence: bool = True, plots: bool = True, f
         files += [report_dir / "index.md", *(report_dir / fmu_figure_name(c.name) for c in gs.cases)]
         files += [report_dir / FMU_CONVERGENCE_FIGURE] if convergence else []
     add_to_manifest(out, files)
-    n_runs = 2 * len(gs.cases) * (1 + len(masters)) + 1 + (1 + len(CONVERGENCE_STEPS) if convergence else 0) + 1
+    directions = [a.direction for a in gs.summary.turbulence or []]
+    n_runs = (2 * len(gs.cases) * (1 + len(masters)) + 1 + len(directions)
+              + (1 + len(CONVERGENCE_STEPS) if convergence else 0) + 1)
     with tqdm(total=n_runs, desc="gustrom validate: cases", unit="run", bar_format=STAGE_BAR_FORMAT) as bar:
         rows, runs = validate_cases(gs, bar, masters)
         bar.set_description_str("gustrom validate: SSP")
         rows += ssp_check(gs, out / "system.ssp")
         bar.update(1)
+        turbulence = []
+        for direction in directions:
+            bar.set_description_str(f"gustrom validate: turbulence ({direction})")
+            turbulence.append(run_time_domain(out, direction, seed=TURBULENCE_SEED, t_end=TURBULENCE_T_END,
+                                              h=TURBULENCE_STEP, settle=TURBULENCE_SETTLE, fmus=fmus))
+            bar.update(1)
         bar.set_description_str("gustrom validate: convergence")
         conv = convergence_study(gs, progress=bar) if convergence else []
         bar.set_description_str("gustrom validate: timing")
@@ -222,7 +237,7 @@ def run_validation(out: Path, *, convergence: bool = True, plots: bool = True, f
     doc = ValidationDocument(fmus=fmus, masters=["fmpy", *masters], cases=rows, convergence=conv, convergence_case=CONVERGENCE_CASE if convergence else None,
                              convergence_passed=convergence_passed(conv) if conv else None,
                              realtime_factor=timing.realtime_factor, timing=timing, tolerances=dict(TOLERANCES),
-                             passed=passed(rows, conv))
+                             passed=passed(rows, conv) and all(t.passed for t in turbulence), turbulence=turbulence)
     write_text_atomic(out / ValidationDocument.FILE_NAME, doc.to_json())
     if plots:
         plot_cases(gs, runs, report_dir)
@@ -262,6 +277,8 @@ def format_table(doc: ValidationDocument) -> str:
             order = f"  order {c.order:.2f}" if c.order is not None else ""
             lines.append(f"  h = {1000 * c.step_s:6.3f} ms  error {c.error:.3e}{order}")
         lines.append("  " + ("ok" if doc.convergence_passed else f"FAIL (order < {MIN_ORDER} or not decreasing)"))
+    for run in doc.turbulence:
+        lines += format_run(run)
     t = doc.timing
     lines.append(f"real-time factor (split, {t.case}, h = {1000 * t.step_s:g} ms): {doc.realtime_factor:.1f} "
                  f"({t.simulated_s:g} s in {t.split_cosim_s:.2f} s); CoupledGustROM alone "

@@ -53,7 +53,7 @@ def test_validation_round_trip_and_row_keys():
     assert doc.cases[1].verdict == "(not gated)" and doc.cases[0].verdict == "ok"
     assert doc.convergence[0].order is None and doc.timing.realtime_factor == 12.5
     on_disk = json.loads(doc.to_json())
-    assert on_disk == VALIDATION                        # no rom/from_s keys in validation.json rows
+    assert on_disk == {**VALIDATION, "turbulence": []}  # no rom/from_s keys in validation.json rows; no turbulence run
     assert ValidationDocument.from_json(doc.to_json(), "x") == doc
 
 

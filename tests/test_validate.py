@@ -38,6 +38,20 @@ def test_all_tolerances_hold_on_the_coarse_build(validated) -> None:
         assert r.passed == (r.nrmse <= r.tolerance and r.peak_rel_error <= r.tolerance)
 
 
+def test_the_von_karman_co_simulations_are_part_of_the_validation(validated) -> None:
+    """Both turbulence directions of the build, co-simulated (seed 7, 600 s): every excited load's RMS within its
+    statistical tolerance of Ā·σ, the station loads among them, and the verdict in the document's."""
+    out, doc = validated
+    runs = {t.direction: t for t in doc.turbulence}
+    assert set(runs) == {"vertical", "lateral"} and all(t.passed for t in doc.turbulence)
+    assert {"Fz", "My", "wing_root.bending"} <= {r.quantity for r in runs["vertical"].rows}
+    assert {"Fy", "Mz", "vtail_root.bending"} <= {r.quantity for r in runs["lateral"].rows}
+    assert all(t.seed == hv.TURBULENCE_SEED and t.t_end == hv.TURBULENCE_T_END for t in doc.turbulence)
+    again = ValidationDocument.read(out / ValidationDocument.FILE_NAME)
+    assert again.turbulence == doc.turbulence
+    assert "time domain: lateral von Karman turbulence" in hv.format_table(doc)
+
+
 def test_both_systems_are_gated_on_the_monitoring_station_loads(validated) -> None:
     _, doc = validated
     wing = {f"wing_{s}.{c}" for s in ("root", "25", "50", "75") for c in ("shear", "bending", "torque")}
@@ -123,6 +137,7 @@ def test_the_pythonfmu_set_validates_under_fmpy_alone(coarse_build, tmp_path) ->
     shutil.copytree(coarse_build[0], out)
     doc = hv.run_validation(out, convergence=False, plots=False, fmus="python")
     assert doc.passed and doc.fmus == "python" and doc.masters == ["fmpy"]
+    assert [t.direction for t in doc.turbulence] == ["vertical", "lateral"] and all(t.passed for t in doc.turbulence)
     assert {r.comparison for r in doc.cases} == {"split vs FOM", "coupled vs FOM", "split vs coupled",
                                                  "SSP (fmpy) vs harness", "SSP (libcosim) vs harness"}
     with pytest.raises(InputError, match="masters beside fmpy must be among"):

@@ -444,6 +444,47 @@ class BuildSummary(Document):
     turbulence: list[TurbulenceAnalysis] | None = field(default=None, metadata=OMIT_NONE)   # None: built before
 
 
+# ----------------------------------------------------------------------------- turbulence in the time domain
+@dataclass(frozen=True)
+class TimeDomainRow:
+    """One load: co-simulated RMS, the realisation's stationary RMS, Ā σ, the relative error and its tolerance."""
+
+    quantity: str
+    unit: str
+    rms: float
+    realisation: float
+    a_bar_sigma: float
+    bandwidth_hz: float          # statistical bandwidth B of the load's PSD
+    rel_error: float             # |rms − Ā σ| / (Ā σ)
+    tolerance: float             # 3 / (2 √(B T)) + REPRESENTATION_TOL
+    deviation: float             # max |record − stationary response| / realisation, over the RMS window
+
+    @property
+    def passed(self) -> bool:
+        return self.rel_error <= self.tolerance
+
+
+@dataclass(frozen=True)
+class TimeDomainRun:
+    """A turbulence co-simulation of a build and its rows (`gustrom turbulence --time-domain`, `gustrom validate`)."""
+
+    direction: str
+    seed: int
+    sigma: float                 # m/s TAS
+    t_end: float
+    h: float
+    settle: float
+    n_components: int
+    omega_max: float             # rad/s
+    rows: list[TimeDomainRow]
+    wall_s: float
+
+    @property
+    def passed(self) -> bool:
+        return all(r.passed for r in self.rows)
+
+
+
 # ----------------------------------------------------------------------------- gustrom turbulence --json
 @dataclass(kw_only=True)
 class TurbulenceDocument(Document):
@@ -496,6 +537,7 @@ class ValidationDocument(Document):
     timing: CosimTiming
     tolerances: dict[str, float]
     passed: bool
+    turbulence: list[TimeDomainRun] = field(default_factory=list)   # von Kármán co-simulations, one per direction
 
 
 # ----------------------------------------------------------------------------- .gustrom-build.json
