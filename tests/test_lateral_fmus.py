@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fmu_driver import max_rel_error
 from native_support import NG, NativeRom, refused_resource, rewrite_payload, small_model
-from test_native_rom_fmu import _structure, _variables, native_run, python_run, POOL
+from test_native_rom_fmu import POOL, _structure, _variables, assert_flavours_agree, native_run
 
 from gustrom.builder.export import native_fmu
 from gustrom.core.signals import MOTION_INPUTS, MOTION_RATES
@@ -41,12 +41,7 @@ def test_inputs_are_the_vertical_then_the_lateral_stations_in_every_flavour(rom)
 
 
 def test_outputs_match_pythonfmu_and_the_reference_and_fmi3_equals_fmi2(rom) -> None:
-    h, n = 0.02, 200
-    v = rom.random_inputs(n, 11)
-    y2, y3 = native_run(rom, 2, v, h), native_run(rom, 3, v, h)
-    assert max_rel_error(y2, python_run(rom, v, h)) < 1e-9
-    assert max_rel_error(y2, rom.reference(v, h)) < 1e-9
-    np.testing.assert_array_equal(y3, y2)
+    assert_flavours_agree(rom, 11)
 
 
 def test_the_lateral_inputs_alone_drive_the_outputs(rom) -> None:

@@ -106,13 +106,18 @@ def test_model_description_validates_and_matches_the_pythonfmu_fmu(rom, version)
 # ---------------------------------------------------------------------------------------------
 # numbers
 # ---------------------------------------------------------------------------------------------
-def test_outputs_match_pythonfmu_and_the_reference_and_fmi3_equals_fmi2(rom) -> None:
-    h, n = 0.02, 200
-    v = rom.random_inputs(n, 7)
+def assert_flavours_agree(rom: NativeRom, seed: int, h: float = 0.02, n: int = 200) -> None:
+    """Random inputs: native FMI 2.0 within 1e-9 of the pythonfmu FMU and of the SciPy reference, FMI 3.0 equal to
+    FMI 2.0 bit for bit."""
+    v = rom.random_inputs(n, seed)
     y2, y3 = native_run(rom, 2, v, h), native_run(rom, 3, v, h)
     assert max_rel_error(y2, python_run(rom, v, h)) < 1e-9
     assert max_rel_error(y2, rom.reference(v, h)) < 1e-9
     np.testing.assert_array_equal(y3, y2)
+
+
+def test_outputs_match_pythonfmu_and_the_reference_and_fmi3_equals_fmi2(rom) -> None:
+    assert_flavours_agree(rom, 7)
 
 
 def test_variable_step_sizes_beyond_the_cache(rom) -> None:
