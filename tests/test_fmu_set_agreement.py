@@ -18,8 +18,8 @@ pytestmark = pytest.mark.slow
 #: of shear, the pitch rate in a gust from 45°) carries it.
 #: RTOL is 2e-9, not issue 11's 1e-9: with the two-direction ROM (coarse GustROM order 150+, 120 gust inputs) the
 #: split system's pitch rate, integrated by FlightDynamics6DOF from GustROM's loads (native: the modal form;
-#: pythonfmu: the dense rate hold), differs by up to 1.16e-9 of its peak (vertical gusts, README); every other
-#: output stays within 1e-9.
+#: pythonfmu: the dense rate hold), differs by up to 1.16e-9 of its peak (vertical gusts, README), and
+#: CoupledGustROM's motion.x (an integrator-like position) by 1.46e-9 in the initial pitch case.
 RTOL = 2e-9
 QUIET = 1e-4
 STATION_COMPONENTS = {c for comps in STATION_LOAD_NAMES.values() for c in comps}

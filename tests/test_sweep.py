@@ -144,7 +144,7 @@ def test_sweep_of_the_coarse_build_matches_the_fom_and_the_builds_own_runs(build
     assert main(["sweep", str(out), "--json"]) == 0
     doc = SweepDocument.from_json(capsys.readouterr().out, "stdout")
     assert doc == SweepDocument.read(out / "sweep" / "sweep.json")
-    assert doc.directions == ["vertical"] and len(doc.gradients_m) == 25 and doc.t_end_s == pytest.approx(3.0)
+    assert doc.directions == ["vertical", "lateral"] and len(doc.gradients_m) == 25 and doc.t_end_s == pytest.approx(3.0)
     # FOM spot checks: every excited load at three H, within the build's 1 % on the increment peak and the envelope
     assert doc.spot_H_m == pytest.approx([33.5, 62.083333, 82.5])
     assert len(doc.spot_checks) >= 3 * 30 and doc.passed
@@ -156,7 +156,8 @@ def test_sweep_of_the_coarse_build_matches_the_fom_and_the_builds_own_runs(build
     assert env[f"{st.name}.bending"].one_g == st.trim[st.components.index("bending")]
     assert env["load_factor"].max_sense == "up" and env["load_factor"].min_sense == "down"
     assert 1.0 - env["load_factor"].minimum == pytest.approx(env["load_factor"].maximum - 1.0, rel=1e-12)
-    assert not env["Fy"].excited and not env["Mx"].excited and env["My"].excited
+    assert env["My"].excited and env["My"].max_direction == "vertical"       # each direction loads its own set
+    assert env["Fy"].excited and env["Fy"].max_direction == env["Mx"].max_direction == "lateral"
     # the build's own H = 58 m traces (linear amplitude), scaled to U_ds(58 m): its ROM run (linear hold, against
     # the sweep's rate hold: 7.6e-5 measured on the 8 s coarse build) and its FOM run (the build's 1 %)
     j = doc.gradients_m.index(58.0)
@@ -180,4 +181,4 @@ def test_sweep_of_the_coarse_build_matches_the_fom_and_the_builds_own_runs(build
     # a second sweep over the first; the benchmark (its numbers are measured, not asserted)
     assert run_sweep(out, 20, figures=False).gradients_m[1] == pytest.approx(9.0 + 98.0 / 19)
     bench = measure(out, 20, repeat=1)
-    assert bench["rom_runs"] == 40 and bench["rom_sweep_s"] > 0 and bench["fom_gust_run_s"] > 0
+    assert bench["rom_runs"] == 80 and bench["rom_sweep_s"] > 0 and bench["fom_gust_run_s"] > 0

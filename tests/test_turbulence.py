@@ -165,7 +165,9 @@ def test_turbulence_on_a_folder_that_is_not_a_build_exits_2(tmp_path, capsys):
 @pytest.mark.slow
 def test_build_gates_rom_against_fom_a_bar_and_n0_within_one_percent(coarse_build):
     out, summary = coarse_build
-    (t,) = summary.turbulence
+    assert [a.direction for a in summary.turbulence] == ["vertical", "lateral"]
+    assert all(a.passed for a in summary.turbulence)
+    t = summary.turbulence[0]
     assert t.direction == "vertical" and t.passed and t.rom == "combined"
     assert t.quadrature_error <= 1e-4 and t.u_sigma_m_s == pytest.approx(0.95 * 24.08)
     gated = {r.quantity: r for r in t.rows if r.gated}
@@ -181,7 +183,8 @@ def test_build_gates_rom_against_fom_a_bar_and_n0_within_one_percent(coarse_buil
     assert {"vtail_root.shear", "vtail_root.bending", "vtail_root.torque"} <= not_excited
     g = gated["load_factor"]
     assert g.A_bar_rom == pytest.approx(gated["Fz"].A_bar_rom / (read_mass(out) * 9.80665), rel=1e-6)
-    assert t.lfd_solves == 7 * t.n_frequencies == summary.cost.lfd_solves_detail["turbulence_fom"]
+    assert all(a.lfd_solves == 7 * a.n_frequencies for a in summary.turbulence)
+    assert sum(a.lfd_solves for a in summary.turbulence) == summary.cost.lfd_solves_detail["turbulence_fom"]
     assert t.psd_file in read_manifest(out).files
     spectra = read_spectra(out / t.psd_file, "vertical", t.speed_m_s)
     assert spectra.omega.size == t.n_frequencies and set(spectra.fom) == set(spectra.rom)
@@ -201,7 +204,7 @@ def read_mass(out) -> float:
 @pytest.mark.slow
 def test_turbulence_cli_prints_the_build_numbers_text_and_json(coarse_build, capsys, tmp_path):
     out, summary = coarse_build
-    (t,) = summary.turbulence
+    t = summary.turbulence[0]
     before = sorted(p.relative_to(out).as_posix() for p in out.rglob("*"))
     assert main(["turbulence", str(out)]) == 0
     text = capsys.readouterr().out
@@ -224,10 +227,14 @@ def test_turbulence_cli_prints_the_build_numbers_text_and_json(coarse_build, cap
 
 
 @pytest.mark.slow
-def test_turbulence_cli_refuses_lateral_without_inputs_and_plots_inside_the_build(coarse_build, capsys):
-    out, _summary = coarse_build
-    assert main(["turbulence", str(out), "--direction", "lateral"]) == 2
-    assert "rom_combined.npz: the ROM has no lateral gust inputs (gust.v[i])" in _error_line(capsys)
+def test_turbulence_cli_prints_lateral_and_refuses_plots_inside_the_build(coarse_build, capsys):
+    out, summary = coarse_build
+    assert main(["turbulence", str(out), "--direction", "lateral"]) == 0
+    lateral = summary.turbulence[1]
+    text = capsys.readouterr().out
+    assert "lateral continuous turbulence (CS-25.341(b))" in text
+    fy = next(line for line in text.splitlines() if line.startswith("Fy "))
+    assert f"{next(r for r in lateral.rows if r.quantity == 'Fy').A_bar_rom:.5g}" in fy and fy.endswith("ok")
     assert main(["turbulence", str(out), "--plots", str(out / "report" / "x")]) == 2
     assert "lies inside the build folder" in _error_line(capsys)
     assert main(["turbulence", str(out), "--fg", "1.5"]) == 2
