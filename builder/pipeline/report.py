@@ -651,6 +651,15 @@ def section_fmus(validation: ValidationDocument | None, report_dir: Path) -> lis
         lines += ["", "First order is expected: FlightDynamics6DOF holds its load inputs over a step."]
         if (report_dir / FMU_CONVERGENCE_FIGURE).is_file():
             lines += ["", f"![error against the communication step]({FMU_CONVERGENCE_FIGURE})"]
+    for run in validation.turbulence:
+        lines += ["", f"### Continuous turbulence in the time domain ({run.direction}; von Kármán GustGenerator → "
+                  f"CoupledGustROM, seed {run.seed}, {fmt(run.t_end)} s at h = {fmt(1000 * run.h)} ms)", "",
+                  "Each load's RMS from {0} s on against Ā·σ of the build's frequency-domain analysis; tolerance "
+                  "3/(2√(B T)) + 1 % (B the load's statistical bandwidth).".format(fmt(run.settle)), ""]
+        lines += md_table(["load", "unit", "RMS", "Ā·σ", "error [%]", "tolerance [%]", "result"],
+                          [[symbol(r.quantity), r.unit, fmt(r.rms, ".5g"), fmt(r.a_bar_sigma, ".5g"),
+                            fmt_pct(r.rel_error), fmt_pct(r.tolerance), "ok" if r.passed else "FAIL"]
+                           for r in run.rows])
     t = validation.timing
     lines += ["", f"Cost ({t.case}, {fmt(t.simulated_s)} s of flight, h = {fmt(1000 * t.step_s)} ms): split "
               f"co-simulation {fmt(t.split_cosim_s)} s (real-time factor {fmt(validation.realtime_factor)}), "
