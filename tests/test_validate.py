@@ -91,6 +91,8 @@ def test_figures_report_and_ssp(validated) -> None:
     out, doc = validated
     report = (out / "report" / "index.md").read_text()
     assert "## FMUs co-simulated against the FOM" in report and "**Verdict: PASS**" in report
+    for direction in ("vertical", "lateral"):
+        assert f"### Continuous turbulence in the time domain ({direction};" in report
     for case in {r.case for r in doc.cases}:
         assert (out / "report" / f"fmu_{case}.png").is_file()
     assert (out / "report" / "fmu_convergence.png").is_file()
