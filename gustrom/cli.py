@@ -43,6 +43,7 @@ from gustrom.harness.system import FMU_SETS
 
 if TYPE_CHECKING:
     from gustrom.builder.pipeline.documents import BuildSummary, TurbulenceAnalysis, TurbulenceDocument
+    from gustrom.builder.pipeline.campaign_document import CampaignDocument
     from gustrom.builder.pipeline.sweep import SweepDocument
 
 EXIT_OK, EXIT_TOLERANCE, EXIT_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -248,7 +249,8 @@ def cmd_build(args: argparse.Namespace) -> int:
     from gustrom.builder.pipeline.build import BuildOptions, build
     from gustrom.builder.pipeline.documents import condensed_rows
     opts = BuildOptions(aircraft=args.aircraft, preset=args.preset, variant=args.variant, pod_kind=args.pod_snapshots,
-                        dt=require_positive("--dt", args.dt, "s"), nonlinear=not args.no_nonlinear)
+                        dt=require_positive("--dt", args.dt, "s"), nonlinear=not args.no_nonlinear,
+                        fmus=not args.no_fmus)
     s = build(opts, args.out)
     v = s.validation
     rows = condensed_rows(v.cases)
@@ -282,6 +284,8 @@ def turbulence_line(t: "TurbulenceAnalysis") -> str:
 def fmu_sets_line(s: "BuildSummary", out: str) -> str:
     """Where the build put its FMU sets, with the platforms of the native ones (or why they are missing)."""
     sets = s.fmu_sets
+    if not sets.written:
+        return "FMUs: none (built with --no-fmus)"
     python = f"pythonfmu in {Path(out) / 'fmus-python'}"
     if sets.native_skipped:
         return f"FMUs: {python}; native FMUs skipped ({sets.native_skipped})"
@@ -416,9 +420,40 @@ def sweep_table(doc: "SweepDocument") -> list[str]:
     return lines
 
 
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from gustrom.builder.pipeline.campaign import run_campaign
+    from gustrom.builder.pipeline.campaign_document import DONE
+    doc = run_campaign(Path(args.campaign), Path(args.out), scheduler=args.scheduler, workers=args.workers)
+    if args.json:
+        sys.stdout.write(doc.to_json())
+    else:
+        print("\n".join(campaign_table(doc)))
+        print(f"report: {Path(args.out) / 'index.md'}")
+    failed = [p for p in doc.points if p.status != DONE]
+    if failed:
+        return EXIT_INPUT if all(p.input_error for p in failed) else EXIT_FAILED
+    return EXIT_OK if doc.passed else EXIT_TOLERANCE
+
+
+def campaign_table(doc: "CampaignDocument") -> list[str]:
+    """The text of `gustrom campaign`: the envelope of every excited load with its critical point, the timing."""
+    t = doc.timing
+    lines = [f"{'load':22s} {'unit':5s} {'max':>12s} {'critical':44s} {'min':>12s} critical"] if doc.envelope else \
+        ["no point finished: no envelope"]
+    for r in doc.envelope:
+        if r.excited:
+            lines.append(f"{r.quantity:22s} {r.unit:5s} {r.maximum:12.5g} "
+                         f"{f'{r.max_point} {r.max_direction} {r.max_sense} H={r.max_H_m:.4g} m':44s} "
+                         f"{r.minimum:12.5g} {r.min_point} {r.min_direction} {r.min_sense} H={r.min_H_m:.4g} m")
+    states = [p.status + (" (kept)" if p.cached else "") for p in doc.points]
+    lines.append(f"{len(doc.points)} points: " + ", ".join(f"{states.count(s)} {s}" for s in dict.fromkeys(states))
+                 + f"; {t.computed} computed" + (f" on {doc.scheduler}" if t.computed else "") + f", {t.wall_s:.0f} s")
+    return lines
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """`gustrom build` on the aircraft, then `gustrom validate` on the result."""
-    args.variant, args.pod_snapshots, args.dt, args.no_nonlinear = "interpolated", "coupled", 0.002, False
+    args.variant, args.pod_snapshots, args.dt, args.no_nonlinear, args.no_fmus = "interpolated", "coupled", 0.002, False, False
     built = cmd_build(args)
     args.json, args.no_convergence, args.fmus = False, False, "native"
     validated = cmd_validate(args)
@@ -460,6 +495,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gust snapshots of the free aircraft (default) or of the fixed aircraft (the paper's)")
     p.add_argument("--dt", type=float, default=0.002, help="time step of the FOM and ROM runs, s")
     p.add_argument("--no-nonlinear", action="store_true", help="skip the CS-25 design gust with the nonlinear FOM")
+    p.add_argument("--no-fmus", action="store_true", help="write no FMUs (nor system.ssp): the ROMs, the FOM checks "
+                   "and the report only")
     p.set_defaults(func=cmd_build)
     p = sub.add_parser("simulate", help="time-domain FOM run (1-cos gust and/or pitch disturbance) to CSV")
     _aircraft_args(p)
@@ -508,6 +545,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the sweep document (OUT/sweep/sweep.json) as JSON")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=cmd_sweep)
+    p = sub.add_parser("campaign", help="loads campaign: every flight point and mass case of CAMPAIGN.toml built and "
+                                        "swept on dask.distributed, merged envelope (DIR/index.md)")
+    p.add_argument("campaign", help="campaign file (TOML; README 'Loads campaign')")
+    p.add_argument("--out", required=True, help="campaign folder: a new path or a previous campaign (its finished "
+                   "points are kept if their inputs are the same)")
+    p.add_argument("--scheduler", help="address of a running dask scheduler, e.g. tcp://HOST:8786 (default: a "
+                   "LocalCluster on this machine)")
+    p.add_argument("--workers", type=int, help="worker processes of the LocalCluster (default: one per core)")
+    p.add_argument("--json", action="store_true", help="print the campaign document (DIR/campaign.json) as JSON")
+    p.set_defaults(func=cmd_campaign)
     p = sub.add_parser("demo", help="build the (default) aircraft and validate its FMUs: the main job")
     _aircraft_args(p)
     p.add_argument("--out", default="out", help="output folder (default: ./out)")

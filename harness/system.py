@@ -107,6 +107,9 @@ class GustSystem:
         read_manifest(self.out)
         self.summary = BuildSummary.read(summary)
         self.flavour = fmus
+        if not self.summary.fmu_sets.written:
+            raise BuildOutputError(f"{self.out} was built without FMUs (build option fmus = false); rebuild it "
+                                   "with FMUs to co-simulate them")
         skipped = self.summary.fmu_sets.native_skipped
         if fmus == "native" and skipped:
             raise BuildOutputError(f"{self.out} has no native FMUs (the build skipped them: {skipped}); "

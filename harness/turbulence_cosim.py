@@ -1,6 +1,6 @@
 """Continuous turbulence in the time domain: a build's GustGenerator (von Kármán mode) through its CoupledGustROM.
 
-The check of docs/design.md §9.5 (`gustrom turbulence OUT --time-domain`): GustGenerator with
+The check of docs/design.md §9.6 (`gustrom turbulence OUT --time-domain`): GustGenerator with
 ``shape`` = 2 (:mod:`gustrom.core.turbulence_signal`; the build's stations, airspeed and band
 top ω_max = 2 U k_max / c, σ = the build's U_σ) → CoupledGustROM, fmpy master
 (:mod:`.cosim`, Jacobi), step h over [0, t_end]; the first ``settle`` seconds (the fade-in and

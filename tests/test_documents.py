@@ -34,6 +34,8 @@ def test_summary_round_trip_keeps_the_documented_fields():
         m.setdefault("residual", None)
     expected["identification"].update(bi_orthonormality_error_raw=None, origin_block_invariance=None)
     expected["fom"].setdefault("stations", [])
+    if "fmu_sets" in expected:
+        expected["fmu_sets"].setdefault("written", True)
     assert again == expected
     assert BuildSummary.from_json(s.to_json(), "again") == s
 

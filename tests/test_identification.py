@@ -90,3 +90,28 @@ def test_frequency_outside_the_gaf_range_is_reported(coarse_fom):
 def test_bad_variant(coarse_fom):
     with pytest.raises(ValueError, match="variant"):
         identify(coarse_fom, "guess")
+
+
+def lag_gaf() -> gaf_mod.SampledGAF:
+    """A 2 × 2 GAF of first-order lags Q(iω) = a / (iω + b), sampled as the builder does (a real system)."""
+    a, b = np.array([[1.0, -0.5], [0.3, 2.0]]), np.array([[0.4, 0.9], [1.3, 0.2]])
+    omega = 3.0 * gaf_mod.sample_reduced_frequencies() / gaf_mod.K_MAX
+    q = np.array([a / (1j * w + b) for w in omega])
+    return gaf_mod.SampledGAF(omega, omega / 60.0, q, 0)
+
+
+def test_a_real_mode_straying_below_the_real_axis_gets_the_first_piece_continued():
+    """Newton on a real mode can stray to Im λ < 0 by round-off (−3.2e-6 rad/s at Mach 0.70, 6 km, coarse): the first
+    spline piece continues there, smooth through ω = 0, down to minus the first interval; below that, an error."""
+    s = lag_gaf()
+    eps = 1e-7
+    for re_lam in (-0.3, -1.2):
+        below, _ = s.continued(complex(re_lam, -eps))
+        above, d_above = s.continued(complex(re_lam, eps))
+        assert np.max(np.abs(below - above)) <= 2.1 * eps * np.max(np.abs(d_above))     # one polynomial through 0
+        h = 1e-6
+        fd = (s.continued(complex(re_lam, -1e-3) + h)[0] - s.continued(complex(re_lam, -1e-3) - h)[0]) / (2 * h)
+        assert np.max(np.abs(fd - s.continued(complex(re_lam, -1e-3))[1])) <= 1e-7 * np.max(np.abs(fd))
+    s.continued(complex(-0.3, -0.99 * s.omega[1]))
+    with pytest.raises(ValueError, match=r"outside the sampled GAF range \[0, 3\] rad/s"):
+        s.continued(complex(-0.3, -1.01 * s.omega[1]))

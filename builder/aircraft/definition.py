@@ -162,6 +162,7 @@ __all__ = [
     "distribution_moments",
     "available_presets",
     "load_aircraft",
+    "read_source",
     "aircraft_from_dict",
 ]
 
@@ -942,7 +943,8 @@ def aircraft_from_dict(data: dict, preset: str = "default") -> Aircraft:
     )
 
 
-def _read_source(source: str | Path) -> dict:
+def read_source(source: str | Path) -> dict:
+    """The parsed TOML of an aircraft source: "default" (the packaged aircraft) or a path."""
     if isinstance(source, str) and source == "default":
         res = importlib.resources.files("gustrom.builder.aircraft").joinpath("data/default_aircraft.toml")
         text, label = res.read_text(encoding="utf-8"), "default_aircraft.toml"
@@ -962,7 +964,7 @@ def _read_source(source: str | Path) -> dict:
 
 def available_presets(source: str | Path = "default") -> list[str]:
     """Names of the presets defined in ``source`` ("default" = the packaged aircraft)."""
-    data = _read_source(source)
+    data = read_source(source)
     return list(_parse_presets(_table(data, "<aircraft>")))
 
 
@@ -971,4 +973,4 @@ def load_aircraft(source: str | Path = "default", preset: str = "default") -> Ai
 
     ``source`` is a path, or "default" for the packaged ``builder/aircraft/data/default_aircraft.toml``.
     """
-    return aircraft_from_dict(_read_source(source), preset=preset)
+    return aircraft_from_dict(read_source(source), preset=preset)

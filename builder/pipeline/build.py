@@ -15,7 +15,7 @@ build never leaves output that looks complete; it leaves ``OUT.partial`` with
     OUT/fmus/*.fmu               native FMI 2.0 FMUs: CoupledGustROM, GustROM, GustGenerator (at the ROM's
                                  stations), FlightDynamics6DOF; OUT/fmus/fmi3/*.fmu the same, FMI 3.0;
                                  OUT/fmus-python/*.fmu the same as pythonfmu FMUs (:mod:`~gustrom.builder.export.fmu_sets`;
-                                 without a C compiler only these)
+                                 without a C compiler only these; with ``fmus = False`` none, nor system.ssp)
     OUT/reference/<case>.csv     FOM traces (time first, SI units in the header)
     OUT/turbulence/psd_<direction>.csv  |H| of every load, ROM and FOM, on the continuous-turbulence grid
                                  (:mod:`.turbulence`)
@@ -95,9 +95,15 @@ class BuildOptions:
     t_initial: float = 20.0
     station_spacing: float = 0.5
     nonlinear: bool = True
+    fmus: bool = True               # False: no FMU sets and no system.ssp (e.g. the points of a campaign)
 
     def check(self) -> Aircraft:
         """Check every option and load the aircraft with the preset (InputError naming the first bad one)."""
+        self.check_settings()
+        return load_aircraft(self.aircraft, self.preset)
+
+    def check_settings(self) -> None:
+        """Check every option but the aircraft (InputError naming the first bad one)."""
         for name in ("dt", "t_gust", "t_initial", "k_max", "station_spacing"):
             require_positive(name, getattr(self, name))
         require_choice("variant", self.variant, VARIANTS)
@@ -111,7 +117,8 @@ class BuildOptions:
             if getattr(self, name) < MIN_STEPS * self.dt:
                 raise InputError(f"{name} = {getattr(self, name):g} s holds fewer than {MIN_STEPS} steps of "
                                  f"dt = {self.dt:g} s")
-        return load_aircraft(self.aircraft, self.preset)
+        if not isinstance(self.fmus, bool) or not isinstance(self.nonlinear, bool):
+            raise InputError(f"fmus and nonlinear must be true or false, got {self.fmus!r} and {self.nonlinear!r}")
 
 
 def station_info(fom: FullOrderModel) -> list[StationInfo]:
@@ -173,8 +180,11 @@ class Builder:
 
     STAGES = ("assemble", "identify", "pod", "rom", "cases", "turbulence", "cost", "fmus", "write")
 
-    def __init__(self, options: BuildOptions, out: Path) -> None:
+    def __init__(self, options: BuildOptions, out: Path, aircraft: Aircraft | None = None,
+                 on_stage: Callable[[str], None] | None = None) -> None:
         self.o = options
+        self.aircraft = aircraft
+        self.on_stage = on_stage
         self.out = Path(out).absolute()
         self.tmp = partial_path(self.out)
         self.cases: list[CaseResult] = []
@@ -204,10 +214,14 @@ class Builder:
     # ----- stages ---------------------------------------------------------------------------
     def run(self) -> BuildSummary:
         """Check the options and OUT, run the stages into OUT.partial, move it to OUT (module docstring)."""
-        aircraft = self.o.check()
+        if self.aircraft is None:
+            aircraft = self.o.check()
+        else:
+            self.o.check_settings()
+            aircraft = self.aircraft
         check_out(self.out)
         start_partial(self.out)
-        self.bar = tqdm(total=len(self.STAGES), desc="gustrom build", unit="stage", bar_format=STAGE_BAR_FORMAT)
+        self.bar = tqdm(total=len(self.STAGES) - (not self.o.fmus), desc="gustrom build", unit="stage", bar_format=STAGE_BAR_FORMAT)
         try:
             (self.tmp / "rom" / "traces").mkdir(parents=True)
             (self.tmp / "reference").mkdir()
@@ -223,7 +237,10 @@ class Builder:
             self.stage("turbulence", lambda: self.run_turbulence(fom, roms["combined"]))
             self.stage("cost", lambda: self.cost(fom, idn, pod_basis, roms))
             self.stage("aero_rom", lambda: self.save_aero_rom(fom, idn, pod_basis, roms))
-            self.stage("fmus", lambda: self.export_fmus(fom, roms))
+            if self.o.fmus:
+                self.stage("fmus", lambda: self.export_fmus(fom, roms))
+            else:
+                self.fmu_sets = FmuSetInfo(written=False)
             summary = self.stage("write", lambda: self.write(fom, idn, pod_basis, roms))
         except BuildError as exc:
             report = self.tmp / "BUILD_FAILED.txt"
@@ -339,7 +356,9 @@ class Builder:
                                    skipped_platforms=sets.skipped_platforms)
 
     def describe(self, what: str) -> None:
-        """Name the current stage (or a part of it) on the progress bar."""
+        """Name the current stage (or a part of it) on the progress bar and to ``on_stage``."""
+        if self.on_stage is not None:
+            self.on_stage(what)
         if self.bar is not None:
             self.bar.set_description_str(f"gustrom build: {what}")
 
@@ -417,11 +436,15 @@ class Builder:
                       "eigenmodes-only gust rows and the nonlinear design gust are reported, not gated"),
             cases=case_entries, options=asdict(self.o), timings=dict(self.timings), turbulence=self.turbulence)
         write_text_atomic(tmp / BuildSummary.FILE_NAME, summary.to_json())
-        self.write_ssp(tmp)
+        if self.o.fmus:
+            self.write_ssp(tmp)
         write_report(tmp)
         return summary
 
 
-def build(options: BuildOptions, out: str | Path) -> BuildSummary:
-    """Run a build (module docstring); returns the summary."""
-    return Builder(options, Path(out)).run()
+def build(options: BuildOptions, out: str | Path, aircraft: Aircraft | None = None,
+          on_stage: Callable[[str], None] | None = None) -> BuildSummary:
+    """Run a build (module docstring); returns the summary. ``aircraft``, if given, is built instead of
+    ``options.aircraft`` (which then only names it), e.g. an aircraft a campaign point changed;
+    ``on_stage`` hears the name of every stage as it starts."""
+    return Builder(options, Path(out), aircraft, on_stage).run()

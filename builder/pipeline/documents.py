@@ -367,6 +367,7 @@ class CaseEntry:
 class FmuSetInfo:
     """The FMU sets of the build (:mod:`gustrom.builder.export.fmu_sets`): native ones skipped or their platforms."""
 
+    written: bool = True                           # False: the build was asked for no FMUs (BuildOptions.fmus)
     native_skipped: str | None = None              # why the native sets were not written (no C compiler)
     platforms: dict[str, list[str]] = field(default_factory=dict)          # set -> binaries/ folders
     skipped_platforms: dict[str, list[str]] = field(default_factory=dict)  # set -> folders left out

@@ -46,10 +46,15 @@ def component_of(quantity: str) -> str:
     return quantity.split(".", 1)[1] if is_station_load(quantity) else quantity
 
 
-def unit_of(result: Sweep, quantity: str) -> PlotUnit:
-    """The plotted unit of the load's total value (1 g + increment): the symbol without its Δ."""
-    pu = plot_unit(quantity, result.units[result.loads.index(quantity)])
+def total_unit(quantity: str, si_unit: str) -> PlotUnit:
+    """The plotted unit of a load's total value (1 g + increment): :func:`plot_unit` without the Δ."""
+    pu = plot_unit(quantity, si_unit)
     return PlotUnit(pu.scale, pu.symbol.removeprefix("Δ"), pu.unit)
+
+
+def unit_of(result: Sweep, quantity: str) -> PlotUnit:
+    """:func:`total_unit` of one of the sweep's loads."""
+    return total_unit(quantity, result.units[result.loads.index(quantity)])
 
 
 def live_loads(result: Sweep, direction: str) -> set[str]:

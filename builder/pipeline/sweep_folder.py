@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Iterable, Sequence
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -40,18 +42,19 @@ def runs_csv(result: Sweep) -> str:
     return buf.getvalue()
 
 
-ENVELOPE_FIELDS = ("quantity", "unit", "one_g", "excited", "maximum", "max_direction", "max_sense", "max_H_m",
-                   "max_time_s", "minimum", "min_direction", "min_sense", "min_H_m", "min_time_s")
+def rows_csv(rows: Iterable[object], names: Sequence[str]) -> str:
+    """CSV of dataclass rows: a header of the field ``names``, then their values (floats as ``%.12e``)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(names)
+    for r in rows:
+        writer.writerow([f"{v:.12e}" if isinstance(v, float) else v for v in (getattr(r, f) for f in names)])
+    return buf.getvalue()
 
 
 def envelope_csv(rows: list[EnvelopeRow]) -> str:
     """``envelope.csv``: one row per load, the fields of :class:`EnvelopeRow` (SI units)."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(ENVELOPE_FIELDS)
-    for r in rows:
-        writer.writerow([f"{v:.12e}" if isinstance(v, float) else v for v in (getattr(r, f) for f in ENVELOPE_FIELDS)])
-    return buf.getvalue()
+    return rows_csv(rows, [f.name for f in fields(EnvelopeRow)])
 
 
 def run_sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None, figures: bool = True) -> SweepDocument:

@@ -74,7 +74,7 @@ class SampledGAF:
         return float(self.omega[-1])
 
     def __call__(self, omega: float) -> np.ndarray:
-        """Q(iω) for 0 ≤ ω ≤ ω_max."""
+        """Q(iω) for 0 ≤ ω ≤ ω_max (and slightly below 0: :meth:`_check`)."""
         self._check(omega)
         return self._re(omega) + 1j * self._im(omega)
 
@@ -100,7 +100,10 @@ class SampledGAF:
         return value, -1j * slope
 
     def _check(self, omega: float) -> None:
-        if not -1e-6 * self.omega_max <= omega <= self.omega_max * (1 + 1e-12):
+        """ω within the samples, or below 0 by at most the first interval: the first piece continued, as it is
+        off the axis (a real mode's Newton iterate strays to Im λ < 0 by round-off: −3.2e-6 rad/s at Mach 0.70,
+        6 km on the coarse aircraft)."""
+        if not -self.omega[1] <= omega <= self.omega_max * (1 + 1e-12):
             raise ValueError(f"frequency {omega:.5g} rad/s is outside the sampled GAF range "
                              f"[0, {self.omega_max:.5g}] rad/s (k_max = {self.k[-1]:.3g})")
 
