@@ -130,9 +130,9 @@ name = "cruise"
 mach = 0.85
 altitude = 10000.0
 [[flight_point]]
-name = "low"
-mach = 0.70
-altitude = 6000.0
+name = "lower"
+mach = 0.80
+altitude = 9000.0
 [[flight_point]]
 name = "no_trim"
 mach = 0.3
@@ -156,29 +156,30 @@ def campaign(tmp_path_factory):
 @pytest.mark.slow
 def test_both_points_finish_on_two_workers_and_the_impossible_one_fails_alone(campaign):
     out, first, _, _ = campaign
-    cruise, low, no_trim = first.points
-    assert (cruise.status, low.status, no_trim.status) == (DONE, DONE, FAILED)
+    cruise, lower, no_trim = first.points
+    assert (cruise.status, lower.status, no_trim.status) == (DONE, DONE, FAILED)
     assert "no trim in range" in no_trim.reason and no_trim.input_error
     assert first.scheduler == "LocalCluster of 2 worker processes" and first.timing.computed == 3
-    assert {cruise.worker, low.worker} and cruise.checks_passed and low.checks_passed
+    assert {cruise.worker, lower.worker} == {"0", "1"}              # the two builds ran side by side
+    assert cruise.checks_passed and lower.checks_passed
     assert not first.passed                                  # a point failed
 
 
 @pytest.mark.slow
 def test_each_point_flies_its_own_flight_condition(campaign):
-    """Trim lift balances the weight at each point's dynamic pressure: C_L q S = n m g with n = 1 within the
-    thrust and tail share (2 %); the low point's C_L is the cruise's times q_cruise / q_low."""
+    """Trim lift balances the weight at each point's dynamic pressure: C_L q S = m g within the thrust and tail
+    share (2 %), and C_L goes as 1/q from point to point (same mass) within 0.5 %."""
     out, first, _, _ = campaign
-    cl = {}
+    cl, q_of = {}, {}
     for p in first.points[:2]:
         summary = json.loads((out / p.folder / "summary.json").read_text())
         rho = isa(p.altitude_m).density
         q = 0.5 * rho * summary["fom"]["speed_m_s"] ** 2
         assert summary["fom"]["speed_m_s"] == pytest.approx(p.mach * isa(p.altitude_m).speed_of_sound, rel=1e-9)
-        cl[p.flight_point] = summary["fom"]["trim"]["CL"]
+        cl[p.flight_point], q_of[p.flight_point] = summary["fom"]["trim"]["CL"], q
         s_ref = 383.7
         assert cl[p.flight_point] * q * s_ref == pytest.approx(p.mass_kg * 9.80665, rel=0.02)
-    assert cl["low"] < 0.75 * cl["cruise"]
+    assert cl["lower"] / cl["cruise"] == pytest.approx(q_of["cruise"] / q_of["lower"], rel=0.005)
 
 
 @pytest.mark.slow

@@ -187,3 +187,14 @@ def test_a_missing_or_broken_file_is_named(tmp_path):
         read_campaign(tmp_path / "none.toml")
     with pytest.raises(InputError, match="invalid TOML"):
         read_campaign(write(tmp_path, "[flight\n"))
+
+
+def test_the_readme_campaign_file_reads_as_it_says(tmp_path):
+    text = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Loads campaign"):]
+    block = section[section.index("```toml\n") + 8:section.index("```\n", section.index("```toml\n") + 8)]
+    c = read_campaign(write(tmp_path, block))
+    assert len(c.points) == 18 and c.points[0].name == "M0.8_h9000/as_defined"
+    assert all(p.refused is None for p in c.points)
+    masses = {p.mass_case: aircraft_of(p).mass.mass for p in c.points if p.flight_point == "M0.85_h10000"}
+    assert masses["no_cargo"] < masses["fwd_ballast"] and masses["as_defined"] == 220000.0

@@ -65,7 +65,7 @@ def plot_criticality(doc: CampaignDocument, path: Path) -> None:
     points, rows = done_points(doc), [r for r in doc.envelope if r.excited]
     share = np.array([[100.0 * magnitude(p, r.quantity) / max(abs(r.maximum), abs(r.minimum), np.finfo(float).tiny)
                        for p in points] for r in rows])
-    fig = Figure(figsize=(3.0 + 0.9 * len(points), 1.6 + 0.24 * len(rows)), layout="constrained")
+    fig = Figure(figsize=(max(7.0, 3.0 + 0.9 * len(points)), 1.8 + 0.24 * len(rows)), layout="constrained")
     ax = fig.subplots()
     im = ax.imshow(share, aspect="auto", cmap="viridis", vmin=min(90.0, float(share.min())), vmax=100.0)
     for i, r in enumerate(rows):
@@ -78,7 +78,7 @@ def plot_criticality(doc: CampaignDocument, path: Path) -> None:
     ax.set_yticks(range(len(rows)), [r.quantity for r in rows], fontsize=7)
     ax.set(xlabel="point (flight point / mass case)", ylabel="load")
     fig.colorbar(im, ax=ax, label="max |1 g + increment| at the point [% of the campaign's]")
-    fig.suptitle("Which point is critical for which load (▲ holds the largest value, ▼ the smallest)")
+    fig.suptitle("Which point is critical for which load\n(▲ holds the campaign's largest value, ▼ its smallest)")
     save_figure(fig, path)
 
 
@@ -103,6 +103,7 @@ def plot_ranges(doc: CampaignDocument, path: Path) -> None:
             ax.plot(j, pu.scale * value, marker, color="gold", mec="black", ms=10, zorder=5)
         ax.plot([], [], "^", color="gold", mec="black", label="campaign envelope")
         ax.set_xticks(x, [p.name for p in points], rotation=30, ha="right", fontsize=7)
+        ax.set_xlim(-0.6, len(points) - 0.4)
         ax.set(ylabel=f"{pu.symbol} [{pu.unit}]", title=q)
         ax.grid(True, axis="y", alpha=0.3)
     for ax in axes[len(shown):]:

@@ -221,7 +221,8 @@ def rom_increments(model: LinearModel, direction: str, loads: list[str], grads: 
     feed = np.hstack([hold.D_xi, model.D_rate])
     y = np.empty((time_s.size, len(loads), k))
     z = None
-    with tqdm(total=time_s.size, desc=progress, unit="step", leave=False, disable=progress is None) as bar:
+    with tqdm(total=time_s.size, desc=progress, unit="step", leave=False,
+              **({} if progress else {"disable": True})) as bar:   # TQDM_DISABLE applies unless off here
         for start in range(0, time_s.size, BLOCK):
             t = time_s[start:start + BLOCK]
             v = gust_block(t)
