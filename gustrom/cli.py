@@ -250,7 +250,7 @@ def cmd_build(args: argparse.Namespace) -> int:
     from gustrom.builder.pipeline.documents import condensed_rows
     opts = BuildOptions(aircraft=args.aircraft, preset=args.preset, variant=args.variant, pod_kind=args.pod_snapshots,
                         dt=require_positive("--dt", args.dt, "s"), nonlinear=not args.no_nonlinear,
-                        fmus=not args.no_fmus)
+                        fmus=not args.no_fmus, report_figures=not args.no_report_figures)
     s = build(opts, args.out)
     v = s.validation
     rows = condensed_rows(v.cases)
@@ -454,6 +454,7 @@ def campaign_table(doc: "CampaignDocument") -> list[str]:
 def cmd_demo(args: argparse.Namespace) -> int:
     """`gustrom build` on the aircraft, then `gustrom validate` on the result."""
     args.variant, args.pod_snapshots, args.dt, args.no_nonlinear, args.no_fmus = "interpolated", "coupled", 0.002, False, False
+    args.no_report_figures = False
     built = cmd_build(args)
     args.json, args.no_convergence, args.fmus = False, False, "native"
     validated = cmd_validate(args)
@@ -497,6 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-nonlinear", action="store_true", help="skip the CS-25 design gust with the nonlinear FOM")
     p.add_argument("--no-fmus", action="store_true", help="write no FMUs (nor system.ssp): the ROMs, the FOM checks "
                    "and the report only")
+    p.add_argument("--no-report-figures", action="store_true", help="the report's tables without its figures")
     p.set_defaults(func=cmd_build)
     p = sub.add_parser("simulate", help="time-domain FOM run (1-cos gust and/or pitch disturbance) to CSV")
     _aircraft_args(p)

@@ -212,3 +212,29 @@ def test_the_rerun_recomputes_nothing(campaign):
     after = {p: p.stat().st_mtime_ns for p in (out / "points").rglob("*") if p.is_file()}
     assert after == stamps                                   # no file of any point was touched
     assert MARKER in {p.name for p in (out / "points" / "cruise" / "nominal").iterdir()}
+
+
+def test_bad_options_are_refused_before_anything_is_written(tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text(IMPOSSIBLE)
+    for argv, message in ((["--workers", "0"], "--workers must be a whole number >= 1, got 0"),
+                          ([], "campaign file not found")):
+        target = str(path) if argv else str(tmp_path / "missing.toml")
+        assert main(["campaign", target, "--out", str(tmp_path / "out"), *argv]) == EXIT_INPUT
+        assert message in capsys.readouterr().err
+        assert not (tmp_path / "out").exists()
+
+
+def test_a_running_scheduler_takes_the_tasks_and_an_unreachable_one_is_named(tmp_path, capsys):
+    from distributed import LocalCluster
+    path = tmp_path / "c.toml"
+    path.write_text(IMPOSSIBLE)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        doc = run_campaign(path, tmp_path / "out", scheduler=cluster.scheduler_address)
+        assert cluster.scheduler_address.startswith("tcp://")
+    assert doc.scheduler == cluster.scheduler_address and doc.timing.computed == 1
+    assert "no trim in range" in doc.points[0].reason
+    assert main(["campaign", str(path), "--out", str(tmp_path / "other"), "--scheduler", "tcp://127.0.0.1:9"]) \
+        == EXIT_INPUT
+    assert "--scheduler tcp://127.0.0.1:9: cannot connect" in capsys.readouterr().err
+    assert not (tmp_path / "other").exists()

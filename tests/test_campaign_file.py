@@ -55,7 +55,8 @@ def test_a_grid_is_every_combination_of_mach_and_altitude_each_replacing_the_air
     for p in c.points:
         ac = aircraft_of(p)
         assert (ac.flight.mach, ac.flight.altitude) == (p.flight["mach"], p.flight["altitude"])
-        assert p.options["fmus"] is False and p.options["nonlinear"] is False and p.options["preset"] == "coarse"
+        assert p.options["fmus"] is False and p.options["report_figures"] is False and p.options["preset"] == "coarse"
+        assert p.options["nonlinear"] is False
         assert p.refused is None and len(p.key) == 64
     assert len({p.key for p in c.points}) == 6
 

@@ -203,6 +203,17 @@ def test_reported_rows_do_not_gate(tmp_path):
     assert "Gated rows: combined and POD-only rows." in text
 
 
+def test_without_figures_the_report_keeps_its_tables_and_draws_nothing(tmp_path, full_report):
+    summary = copy.deepcopy(SUMMARY)
+    summary.setdefault("options", {})["report_figures"] = False
+    text = write_report(make_build(tmp_path / "b", summary)).read_text(encoding="utf-8")
+    assert png_links(text) == [] and list((tmp_path / "b" / "report").glob("*.png")) == []
+    assert "Figures not drawn (build option report_figures = false)" in text
+    _, full = full_report
+    strip = lambda t: [ln for ln in t.splitlines() if ln.startswith("|")]    # noqa: E731 - every table row
+    assert strip(text) == strip(full) and len(strip(full)) > 20
+
+
 def test_pod_rom_and_cost_sections(full_report):
     _, text = full_report
     assert "**Modes kept:** 8 (coupled snapshots, 10 reduced frequencies" in text

@@ -96,6 +96,7 @@ class BuildOptions:
     station_spacing: float = 0.5
     nonlinear: bool = True
     fmus: bool = True               # False: no FMU sets and no system.ssp (e.g. the points of a campaign)
+    report_figures: bool = True     # False: the report's tables without its figures (half a coarse build's time)
 
     def check(self) -> Aircraft:
         """Check every option and load the aircraft with the preset (InputError naming the first bad one)."""
@@ -117,8 +118,9 @@ class BuildOptions:
             if getattr(self, name) < MIN_STEPS * self.dt:
                 raise InputError(f"{name} = {getattr(self, name):g} s holds fewer than {MIN_STEPS} steps of "
                                  f"dt = {self.dt:g} s")
-        if not isinstance(self.fmus, bool) or not isinstance(self.nonlinear, bool):
-            raise InputError(f"fmus and nonlinear must be true or false, got {self.fmus!r} and {self.nonlinear!r}")
+        for name in ("fmus", "nonlinear", "report_figures"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
 
 def station_info(fom: FullOrderModel) -> list[StationInfo]:

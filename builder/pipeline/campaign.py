@@ -197,17 +197,23 @@ def connect(scheduler: str | None, workers: int | None) -> tuple[Any, str, int]:
         raise InputError("gustrom campaign needs dask.distributed: pip install \"gustrom[campaign]\"") from None
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
             raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         return client, scheduler, len(client.scheduler_info()["workers"])
+    n = check_workers(workers)
+    with quiet_worker_bars():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.ERROR)
+    return Client(cluster), f"LocalCluster of {n} worker process{'es' if n > 1 else ''}", n
+
+
+def check_workers(workers: int | None) -> int:
+    """The LocalCluster's worker count: ``workers``, or one per core; InputError unless a whole number >= 1."""
     n = workers if workers is not None else len(os.sched_getaffinity(0))
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise InputError(f"--workers must be a whole number >= 1, got {workers!r}")
-    with quiet_worker_bars():
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
-    return Client(cluster), f"LocalCluster of {n} worker process{'es' if n > 1 else ''}", n
+    return n
 
 
 @contextmanager
@@ -278,26 +284,29 @@ def point_line(o: PointOutcome) -> str:
 # ----------------------------------------------------------------------------- the campaign
 def run_campaign(path: str | Path, out: str | Path, scheduler: str | None = None,
                  workers: int | None = None) -> CampaignDocument:
-    """The campaign of the file ``path`` into ``out`` (module docstring); returns what ``DIR/campaign.json`` holds."""
+    """The campaign of the file ``path`` into ``out`` (module docstring); returns what ``DIR/campaign.json`` holds.
+
+    Everything is checked, and the scheduler reached, before DIR is created or changed."""
     t0 = time.perf_counter()
     campaign = read_campaign(path)
     out = Path(out).absolute()
     check_campaign_out(out)
-    start_folder(out, campaign)
+    if scheduler is None:
+        check_workers(workers)
     kept = previous_outcomes(out, campaign)
     refused = {s.name: refused_outcome(s) for s in campaign.points if s.refused is not None and s.name not in kept}
     todo = [s for s in campaign.points if s.name not in kept and s.name not in refused]
-    with tqdm(total=len(campaign.points), desc="gustrom campaign: points", unit="point") as bar:
-        for o in [*kept.values(), *refused.values()]:
-            bar.update()
-            tqdm.write(f"gustrom campaign: {point_line(o)}")
-        computed, where, n_workers = [], "none (nothing to compute)", 0
-        if todo:
-            client, where, n_workers = connect(scheduler, workers)
-            try:
-                computed = run_tasks(client, out, todo, bar)
-            finally:
-                close(client)
+    client, where, n_workers = connect(scheduler, workers) if todo else (None, "none (nothing to compute)", 0)
+    try:
+        start_folder(out, campaign)
+        with tqdm(total=len(campaign.points), desc="gustrom campaign: points", unit="point") as bar:
+            for o in [*kept.values(), *refused.values()]:
+                bar.update()
+                tqdm.write(f"gustrom campaign: {point_line(o)}")
+            computed = run_tasks(client, out, todo, bar) if todo else []
+    finally:
+        if client is not None:
+            close(client)
     by_name = {o.name: o for o in [*kept.values(), *refused.values(), *computed]}
     outcomes = [by_name[s.name] for s in campaign.points]
     for o in outcomes:

@@ -7,7 +7,8 @@ Schema (unknown keys are errors; paths relative to the campaign file)::
 
     [build]                       # optional: options of every point's build (BuildOptions): variant,
                                   # pod_kind, n_snapshots, k_max, dt, t_gust, t_initial, station_spacing,
-                                  # nonlinear, fmus (here default false: no FMUs)
+                                  # nonlinear, fmus, report_figures (here both default false: no
+                                  # FMUs, the build report without figures; the sweep draws its own)
     [sweep]                       # optional: h_count (default 25), fg (default the build's F_g)
 
     [flight]                      # the flight points as a grid: every combination of the lists ...
@@ -229,9 +230,10 @@ def point_key(aircraft_toml: str, preset: str, options: dict[str, Any], h_count:
 
 
 def build_options(data: dict, aircraft: str, preset: str) -> dict[str, Any]:
-    """The BuildOptions fields of every point ([build] over the defaults; fmus false unless asked)."""
+    """The BuildOptions fields of every point ([build] over the defaults; fmus and report_figures false unless
+    asked)."""
     table = _keys(data.get("build", {}), BUILD_KEYS, "build")
-    options = asdict(BuildOptions(aircraft=aircraft, preset=preset, fmus=False))
+    options = asdict(BuildOptions(aircraft=aircraft, preset=preset, fmus=False, report_figures=False))
     options.update(table)
     try:
         BuildOptions(**options).check_settings()

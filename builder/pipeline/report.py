@@ -467,7 +467,7 @@ def section_pod(summary: BuildSummary, fig: str | None) -> list[str]:
         r = int(np.searchsorted(cum, level - 1e-12) + 1)
         if r <= cum.size:
             lines.append(f"- modes for {100 * level:g} % of the energy: {r}")
-    return lines + ["", f"![POD energy spectrum]({fig})"]
+    return lines + (["", f"![POD energy spectrum]({fig})"] if fig else [])
 
 
 def section_rom(summary: BuildSummary, fig: str | None) -> list[str]:
@@ -533,7 +533,7 @@ def psd_figure_wanted(quantity: str) -> bool:
     return not component or any(component in comps for comps in STATION_PANELS.values())
 
 
-def section_turbulence(summary: BuildSummary, out: Path, report_dir: Path) -> list[str]:
+def section_turbulence(summary: BuildSummary, out: Path, report_dir: Path | None) -> list[str]:
     """Continuous turbulence per direction (:mod:`.turbulence`): the Ā/N₀ table, its verdict and a PSD figure per load."""
     lines = ["## Continuous turbulence (CS-25.341(b), frequency domain)", ""]
     if summary.turbulence is None:
@@ -569,7 +569,7 @@ def section_turbulence(summary: BuildSummary, out: Path, report_dir: Path) -> li
                   "", "Ā is the RMS load per m/s RMS gust and N₀ the characteristic frequency, both over the band; "
                   "the design increment is Ā U_σ. The band-top column is the ROM's change when the band's top is "
                   "doubled, what lies beyond the band the ROM is built for (N₀ weights it by ω²)."]
-        if a.psd_file:
+        if a.psd_file and report_dir is not None:
             spectra = read_spectra(trace_file(out, a.psd_file), a.direction, a.speed_m_s)
             label = ROM_LABELS.get(a.rom, a.rom)
             for r in (r for r in gated if psd_figure_wanted(r.quantity)):
@@ -602,8 +602,8 @@ def section_cost(summary: BuildSummary) -> list[str]:
     return lines
 
 
-def section_cases(summary: BuildSummary, out: Path, report_dir: Path) -> list[str]:
-    """Case list and one figure per case."""
+def section_cases(summary: BuildSummary, out: Path, report_dir: Path | None) -> list[str]:
+    """Case list and one figure per case (none without ``report_dir``)."""
     rows = [[c.name, c.kind, fmt(c.H_m), fmt(c.amplitude_m_s), ", ".join(ROM_LABELS.get(v, v) for v in c.roms) or fmt(None)]
             for c in summary.cases]
     lines = ["## Time histories", ""]
@@ -611,6 +611,8 @@ def section_cases(summary: BuildSummary, out: Path, report_dir: Path) -> list[st
     lines += ["", "Loads are body-axis perturbations about the CG (z down: an up-gust gives negative ΔF_z); "
               "ΔC_L, ΔC_m and Δn_z are increments from trim. Gust cases are shown where the gust acts: from its "
               "front to where the loads have decayed below a tenth of their peak, with a margin."]
+    if report_dir is None:
+        return lines
     t_from = {r.case: r.from_s for r in summary.validation.cases if r.from_s}
     for c in summary.cases:
         fig = plot_case(c, out, report_dir, t_from.get(c.name, 0.0))
@@ -684,12 +686,17 @@ def write_report(out: Path) -> Path:
              "Gust reduced-order model of the free-flying aircraft: flight-dynamics eigenmodes of the coupled "
              "Jacobian (operator-based identification) plus POD modes of the gust response in one projection "
              "basis, validated against full-order (FOM) time-domain runs.", ""]
-    pod_fig = plot_pod(summary.pod, report_dir)
-    eig_fig = plot_eigenvalues(summary, report_dir)
+    figures = summary.options.get("report_figures", True) is not False
+    if not figures:
+        lines += ["_Figures not drawn (build option report_figures = false); the traces are in `reference/` and "
+                  "`rom/traces/`._", ""]
+    fig_dir = report_dir if figures else None
+    pod_fig = plot_pod(summary.pod, report_dir) if figures else None
+    eig_fig = plot_eigenvalues(summary, report_dir) if figures else None
     for section in (section_build(summary), section_stations(summary.fom.stations), section_validation(summary),
-                    section_turbulence(summary, out, report_dir),
+                    section_turbulence(summary, out, fig_dir),
                     section_identification(summary),
                     section_pod(summary, pod_fig), section_rom(summary, eig_fig), section_cost(summary),
-                    section_fmus(validation, report_dir), section_cases(summary, out, report_dir)):
+                    section_fmus(validation, report_dir), section_cases(summary, out, fig_dir)):
         lines += section + [""]
     return write_text_atomic(report_dir / "index.md", "\n".join(lines).rstrip() + "\n")
