@@ -5,8 +5,9 @@
 OUT is a `gustrom build` folder (read only). Each repeat times the ROM sweep — every gradient,
 direction and sense, extremes and envelope (:func:`gustrom.builder.pipeline.sweep.rom_sweep`) —
 and then one linear FOM run of the same length through the design gust at the middle spot-check
-gradient; the two alternate so that both see the same machine load. Prints the median of each and
-their ratio (the issue's target: below 1).
+gradient; the two alternate so that both see the same machine load, and both run on one BLAS thread
+(README, sweep cost: OpenBLAS threads on a busy machine slow the FOM run several times over). Prints the
+median of each and their ratio (the issue's target: below 1).
 """
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ import json
 import statistics
 import time
 from pathlib import Path
+
+from threadpoolctl import threadpool_limits
 
 from gustrom.builder.fom.time_domain import simulate_fom
 from gustrom.builder.pipeline.cases import fom_gust
@@ -34,9 +37,10 @@ def measure(out: Path, count: int = DEFAULT_H_COUNT, repeat: int = 3) -> dict:
         t = time.perf_counter()
         rom_sweep(s)
         rom.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        simulate_fom(s.fom, float(s.time_s[-1]), float(s.time_s[1] - s.time_s[0]), gust=gust, direction=d)
-        fom.append(time.perf_counter() - t)
+        with threadpool_limits(limits=1, user_api="blas"):
+            t = time.perf_counter()
+            simulate_fom(s.fom, float(s.time_s[-1]), float(s.time_s[1] - s.time_s[0]), gust=gust, direction=d)
+            fom.append(time.perf_counter() - t)
     rom_s, fom_s = statistics.median(rom), statistics.median(fom)
     return {"build": str(out), "gradients": int(s.grads.size), "directions": s.directions,
             "rom_runs": 2 * len(s.directions) * int(s.grads.size), "t_end_s": float(s.time_s[-1]),

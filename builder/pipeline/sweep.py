@@ -20,7 +20,8 @@ For one build folder OUT (docs/design.md §9.5):
    (:func:`spot_gradients`): the linear FOM in the same gust; per excited load the build's metrics
    (:func:`.cases.error_metrics`) of the increment, and the error of the run's maximum and minimum
    of 1 g + increment relative to the FOM's peak increment, both gated at 1 %;
-5. the wall time of the whole ROM sweep against that of one FOM gust run in the same process.
+5. the wall time of the whole ROM sweep against that of one FOM gust run in the same process, both on one
+   BLAS thread (README, sweep cost).
 
 :func:`sweep` computes; :func:`.sweep_folder.run_sweep` writes ``OUT/sweep/``.
 """
@@ -422,13 +423,14 @@ def sweep(out: Path, count: int = DEFAULT_H_COUNT, fg: float | None = None) -> S
     rom_seconds = time.perf_counter() - t
     spots = spot_gradients(s.grads)
     checks, fom_seconds = [], []
-    for d in s.directions:
-        for h in spots:
-            j = int(np.argmin(np.abs(s.grads - h)))
-            r, sec = spot_check(s.fom, d, h, float(s.velocities[j]), s.loads, s.units, s.one_g,
-                                increments[d][:, :, j], s.time_s)
-            checks += r
-            fom_seconds.append(sec)
+    with threadpool_limits(limits=1, user_api="blas"):     # as the ROM sweep: the ratio compares one core each
+        for d in s.directions:
+            for h in spots:
+                j = int(np.argmin(np.abs(s.grads - h)))
+                r, sec = spot_check(s.fom, d, h, float(s.velocities[j]), s.loads, s.units, s.one_g,
+                                    increments[d][:, :, j], s.time_s)
+                checks += r
+                fom_seconds.append(sec)
     doc = SweepDocument(
         build=str(s.out), aircraft=s.summary.aircraft, altitude_m=s.fom.aircraft.flight.altitude,
         speed_m_s=s.fom.speed, fg=s.fg, dt_s=float(s.time_s[1] - s.time_s[0]), t_end_s=float(s.time_s[-1]),
