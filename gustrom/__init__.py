@@ -22,6 +22,7 @@ from gustrom.builder.fom.flight_modes import FlightMode, flight_modes
 from gustrom.builder.fom.gust_field import TravellingGust, one_minus_cosine
 from gustrom.builder.fom.time_domain import simulate_fom
 from gustrom.builder.pipeline.build import BuildOptions, build
+from gustrom.builder.pipeline.campaign import run_campaign as campaign
 from gustrom.builder.pipeline.cases import fom_gust, station_gust
 from gustrom.builder.pipeline.sweep_folder import run_sweep as sweep
 from gustrom.builder.reduction.identification import Identification, identify
@@ -45,5 +46,5 @@ __all__ = [
     # models and traces
     "LinearModel", "Trace", "read_trace",
     # the build and its validation
-    "BuildOptions", "build", "validate", "sweep",
+    "BuildOptions", "build", "validate", "sweep", "campaign",
 ]
