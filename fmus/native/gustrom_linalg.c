@@ -4,7 +4,9 @@
  * the last panel), so that the compiler vectorises y[i..i+15] += P[j] x[j] across rows while every
  * row still sums its terms in column order j, without fused multiply-adds: the same rounding with
  * any vector width, compiler or platform. On x86-64 with AVX2 (GCC, Clang) gr_panel_kernel picks
- * that loop compiled for AVX2, else the baseline (SSE2) build of it: the same operations.
+ * that loop compiled for AVX2, else the baseline (SSE2) build of it: the same operations. The loop
+ * runs over the columns whose entry of x is not exactly zero only (gr_nonzero): a skipped term
+ * p x_j = +-0 would leave every nonzero sum as it is, so the skip changes at most the sign of a zero.
  *
  * exp(M) by scaling and squaring with the [13/13] Pade approximant (Higham, SIAM J. Matrix
  * Anal. Appl. 26 (2005) 1179, Algorithm 2.3 for a 1-norm above theta_13), the algorithm of
@@ -49,30 +51,34 @@ void gr_pack_panels(size_t n, size_t m, const double *a, size_t width, size_t co
             p[(i / GR_PANEL) * GR_PANEL * width + (col + j) * GR_PANEL + i % GR_PANEL] = a[i * m + j];
 }
 
-/* Sixteen independent sums (the vector lanes), each in column order j. */
-static GR_INLINE void panel_add(size_t m, const double *p, const double *x, double *s)
+/* Sixteen independent sums (the vector lanes), each over the columns nz[k] in ascending order. */
+static GR_INLINE void panel_add(size_t n, const size_t *nz, const double *p, const double *x, double *s)
 {
     double s0 = s[0], s1 = s[1], s2 = s[2], s3 = s[3], s4 = s[4], s5 = s[5], s6 = s[6], s7 = s[7];
     double s8 = s[8], s9 = s[9], s10 = s[10], s11 = s[11], s12 = s[12], s13 = s[13], s14 = s[14], s15 = s[15];
-    size_t j;
-    for (j = 0; j < m; j++, p += GR_PANEL) {
-        const double xj = x[j];
-        s0 += p[0] * xj; s1 += p[1] * xj; s2 += p[2] * xj; s3 += p[3] * xj;
-        s4 += p[4] * xj; s5 += p[5] * xj; s6 += p[6] * xj; s7 += p[7] * xj;
-        s8 += p[8] * xj; s9 += p[9] * xj; s10 += p[10] * xj; s11 += p[11] * xj;
-        s12 += p[12] * xj; s13 += p[13] * xj; s14 += p[14] * xj; s15 += p[15] * xj;
+    size_t k;
+    for (k = 0; k < n; k++) {
+        const double xj = x[nz[k]], *pj = p + nz[k] * GR_PANEL;
+        s0 += pj[0] * xj; s1 += pj[1] * xj; s2 += pj[2] * xj; s3 += pj[3] * xj;
+        s4 += pj[4] * xj; s5 += pj[5] * xj; s6 += pj[6] * xj; s7 += pj[7] * xj;
+        s8 += pj[8] * xj; s9 += pj[9] * xj; s10 += pj[10] * xj; s11 += pj[11] * xj;
+        s12 += pj[12] * xj; s13 += pj[13] * xj; s14 += pj[14] * xj; s15 += pj[15] * xj;
     }
     s[0] = s0; s[1] = s1; s[2] = s2; s[3] = s3; s[4] = s4; s[5] = s5; s[6] = s6; s[7] = s7;
     s[8] = s8; s[9] = s9; s[10] = s10; s[11] = s11; s[12] = s12; s[13] = s13; s[14] = s14; s[15] = s15;
 }
 
-static void panel_add_baseline(size_t m, const double *p, const double *x, double *s) { panel_add(m, p, x, s); }
+static void panel_add_baseline(size_t n, const size_t *nz, const double *p, const double *x, double *s)
+{
+    panel_add(n, nz, p, x, s);
+}
 
 #if GR_X86_AVX2
 /* The same loop compiled for AVX2 (four lanes a vector; AVX2 has no fused multiply-add, that is FMA). */
-__attribute__((target("avx2"))) static void panel_add_avx2(size_t m, const double *p, const double *x, double *s)
+__attribute__((target("avx2"))) static void panel_add_avx2(size_t n, const size_t *nz, const double *p,
+                                                           const double *x, double *s)
 {
-    panel_add(m, p, x, s);
+    panel_add(n, nz, p, x, s);
 }
 
 /* The processor has AVX2 and the operating system saves the AVX registers (CPUID, XGETBV). */
@@ -91,12 +97,22 @@ GrPanelAdd *gr_panel_kernel(void) { return have_avx2() ? panel_add_avx2 : panel_
 GrPanelAdd *gr_panel_kernel(void) { return panel_add_baseline; }
 #endif
 
-void gr_panel_matvec(GrPanelAdd *add, size_t n, size_t m, const double *p, const double *x, double *y)
+size_t gr_nonzero(size_t m, const double *x, size_t *nz)
+{
+    size_t j, n = 0;
+    for (j = 0; j < m; j++)
+        if (x[j] != 0.0)
+            nz[n++] = j;
+    return n;
+}
+
+void gr_panel_matvec(GrPanelAdd *add, size_t n, size_t m, const double *p, const double *x, const size_t *nz,
+                     size_t n_nz, double *y)
 {
     size_t i;
     for (i = 0; i < n; i += GR_PANEL, p += GR_PANEL * m) {
         double s[GR_PANEL] = {0.0};
-        add(m, p, x, s);
+        add(n_nz, nz, p, x, s);
         memcpy(y + i, s, (n - i < GR_PANEL ? n - i : GR_PANEL) * sizeof *s);
     }
 }

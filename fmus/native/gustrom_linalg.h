@@ -16,14 +16,19 @@ GR_INTERNAL size_t gr_panel_rows(size_t n);
 /* Columns col .. col + m - 1 of the panels p (width columns, zero-initialised) from the row-major n x m a. */
 GR_INTERNAL void gr_pack_panels(size_t n, size_t m, const double *a, size_t width, size_t col, double *p);
 
-/* s (GR_PANEL) += the panel p (GR_PANEL x m) times x (m) */
-typedef void GrPanelAdd(size_t m, const double *p, const double *x, double *s);
+/* s (GR_PANEL) += the columns j = nz[0], ..., nz[n - 1] (ascending) of the panel p times x[j] */
+typedef void GrPanelAdd(size_t n, const size_t *nz, const double *p, const double *x, double *s);
 
 /* The GrPanelAdd for this processor (gustrom_linalg.c); all give the same results. */
 GR_INTERNAL GrPanelAdd *gr_panel_kernel(void);
 
-/* y (n) = a x for the n x m matrix a in panels p */
-GR_INTERNAL void gr_panel_matvec(GrPanelAdd *add, size_t n, size_t m, const double *p, const double *x, double *y);
+/* The positions of the entries of x (m) that are not exactly zero, ascending, into nz; their number. */
+GR_INTERNAL size_t gr_nonzero(size_t m, const double *x, size_t *nz);
+
+/* y (n) = a x for the n x m matrix a in panels p, with nz, n_nz = gr_nonzero(m, x): the columns of the zero
+ * entries of x are skipped (exact: they add zeros, so y differs at most in the sign of a zero) */
+GR_INTERNAL void gr_panel_matvec(GrPanelAdd *add, size_t n, size_t m, const double *p, const double *x,
+                                 const size_t *nz, size_t n_nz, double *y);
 
 /* Solve p x = q for x (n x n right-hand sides) by LU with partial pivoting, overwriting p with its
  * factors and q with x; 0 if p is singular. */

@@ -17,7 +17,9 @@
  * costs 2 q m for R u and R u' and, per panel of GR_PANEL states (gustrom_linalg.h), the Phi_b columns
  * of its blocks and 2 q columns of [G0 h G1], stored together. The outputs are kept in two parts,
  * C_z z (recomputed when z changes) and D_xi u + D' u' (when an input changes), so each is computed
- * once per step. The initial state is z0 = initial_map_z chi0 - S u0 with
+ * once per step. Every product skips the columns of the exact zeros of its vector (gust.v[i] under a
+ * vertical gust, every station the discrete gust is not at): the same numbers, zeros perhaps of the other
+ * sign (gr_panel_matvec). The initial state is z0 = initial_map_z chi0 - S u0 with
  * chi0 = initial.x ... initial.psi (CoupledGustROM; initial_map_z = T^-1 initial_map) or 0 (GustROM),
  * S = T^-1 B'.
  *
@@ -118,6 +120,7 @@ typedef struct {
     double *state, *v, *chi0, *z;
     size_t n_state;
     double *y, *y_z, *y_u, *work;        /* outputs y = y_z + y_u; scratch of r + 2 p + 2 q */
+    size_t *nz, *nz_w;                   /* positions of nonzero entries (gr_nonzero), max(2 m, r) each */
     unsigned stale;                      /* STALE_Z | STALE_U */
 } Rom;
 
@@ -140,6 +143,7 @@ static void destroy(void *model)
     free(rom->load_stations);
     free(rom->state);
     free(rom->y);
+    free(rom->nz);
     free(rom);
 }
 
@@ -343,8 +347,9 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->state = (double *)calloc(rom->n_state, sizeof(double));
     rom->y = (double *)calloc(3 * p + r + 2 * p + 2 * rom->q, sizeof(double));
     rom->load_stations = (GrStation *)calloc(rom->nl + 1, sizeof(GrStation));
+    rom->nz = (size_t *)malloc(2 * (2 * m > r ? 2 * m : r) * sizeof(size_t));
     if (rom->block == NULL || rom->lam == NULL || rom->vars == NULL || rom->state == NULL || rom->y == NULL ||
-        rom->load_stations == NULL) {
+        rom->load_stations == NULL || rom->nz == NULL) {
         destroy(rom);
         gr_msg(msg, "out of memory");
         return NULL;
@@ -375,6 +380,7 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->y_z = rom->y + p;
     rom->y_u = rom->y_z + p;
     rom->work = rom->y_u + p;
+    rom->nz_w = rom->nz + (2 * m > r ? 2 * m : r);
     rom->stale = STALE_Z | STALE_U;
     name_variables(rom, gr_le_u32(payload + 16));
     return rom;
@@ -444,9 +450,15 @@ static size_t sum_outputs(const Rom *rom, const double *y_z, double *y)
     return k;
 }
 
+/* y (n) = a x for the n x m matrix a in the panels p, the exact zeros of x skipped (gr_panel_matvec) */
+static void product(const Rom *rom, size_t n, size_t m, const double *p, const double *x, double *y)
+{
+    gr_panel_matvec(rom->add, n, m, p, x, rom->nz, gr_nonzero(m, x, rom->nz), y);
+}
+
 static void input_part(Rom *rom)
 {
-    gr_panel_matvec(rom->add, rom->p, 2 * rom->m, rom->D_p, rom->v, rom->y_u);
+    product(rom, rom->p, 2 * rom->m, rom->D_p, rom->v, rom->y_u);
     rom->stale &= ~STALE_U;
 }
 
@@ -456,7 +468,7 @@ static size_t update_outputs(Rom *rom)
     if (rom->stale & STALE_Z) {
         if (rom->state[0] == 0.0)
             initial_state(rom);
-        gr_panel_matvec(rom->add, rom->p, rom->r, rom->C_p, rom->z, rom->y_z);
+        product(rom, rom->p, rom->r, rom->C_p, rom->z, rom->y_z);
     }
     if (rom->stale & STALE_U)
         input_part(rom);
@@ -635,17 +647,18 @@ static const Hold *hold_for(Rom *rom, double t, double h, GrMsg *msg)
     return hold;
 }
 
-/* zn = blockdiag(Phi_b) z + [G0 h G1] w, panel by panel */
+/* zn = blockdiag(Phi_b) z + [G0 h G1] w, panel by panel, the exact zeros of z and w skipped */
 static void advance(const Rom *rom, const Hold *hold, const double *w, double *zn)
 {
+    const size_t n_w = gr_nonzero(2 * rom->q, w, rom->nz_w);
     size_t b;
     for (b = 0; b < rom->n_sp; b++) {
         const StatePanel *sp = &rom->sp[b];
         const double *panel = hold->panels + sp->offset;
         const size_t i = b * GR_PANEL, n = rom->r - i < GR_PANEL ? rom->r - i : GR_PANEL;
         double s[GR_PANEL] = {0.0};
-        rom->add(sp->cols, panel, rom->z + sp->c0, s);
-        rom->add(2 * rom->q, panel + GR_PANEL * sp->cols, w, s);
+        rom->add(gr_nonzero(sp->cols, rom->z + sp->c0, rom->nz), rom->nz, panel, rom->z + sp->c0, s);
+        rom->add(n_w, rom->nz_w, panel + GR_PANEL * sp->cols, w, s);
         memcpy(zn + i, s, n * sizeof *s);
     }
 }
@@ -659,8 +672,8 @@ static GrStatus step(void *model, double t, double h, GrMsg *msg)
     size_t k;
     if (hold == NULL)
         return GR_ERROR;
-    gr_panel_matvec(rom->add, q, m, rom->R_p, rom->v, w); /* w = (R u, R u') */
-    gr_panel_matvec(rom->add, q, m, rom->R_p, rom->v + m, w + q);
+    product(rom, q, m, rom->R_p, rom->v, w);     /* w = (R u, R u') */
+    product(rom, q, m, rom->R_p, rom->v + m, w + q);
     advance(rom, hold, w, zn);
     if (!gr_all_finite(r, zn)) {
         gr_msg(msg, "the state would become non-finite in the step of %.17g s: the inputs are too large", h);
@@ -668,7 +681,7 @@ static GrStatus step(void *model, double t, double h, GrMsg *msg)
     }
     if (rom->stale & STALE_U)
         input_part(rom);
-    gr_panel_matvec(rom->add, p, r, rom->C_p, zn, y_zn);
+    product(rom, p, r, rom->C_p, zn, y_zn);
     k = sum_outputs(rom, y_zn, yn);
     if (k < p) {
         gr_msg(msg, "output '%s' would become non-finite in the step of %.17g s", output_name(rom, k), h);
