@@ -100,10 +100,21 @@ GrPanelAdd *gr_panel_kernel(void) { return panel_add_baseline; }
 size_t gr_nonzero(size_t m, const double *x, size_t *nz)
 {
     size_t j, n = 0;
-    for (j = 0; j < m; j++)
-        if (x[j] != 0.0)
-            nz[n++] = j;
+    for (j = 0; j < m; j++) {            /* branch free: nz[n] is overwritten until x[j] != 0 */
+        nz[n] = j;
+        n += x[j] != 0.0;
+    }
     return n;
+}
+
+void gr_band_add(size_t k, const double *b, const double *x, double *s)
+{
+    size_t e, l;
+    for (e = 0; e < 2 * k - 1; e++, b += GR_PANEL) {
+        const double *xe = x + e - (k - 1);
+        for (l = 0; l < GR_PANEL; l++)
+            s[l] += b[l] * xe[l];
+    }
 }
 
 void gr_panel_matvec(GrPanelAdd *add, size_t n, size_t m, const double *p, const double *x, const size_t *nz,

@@ -22,6 +22,10 @@ typedef void GrPanelAdd(size_t n, const size_t *nz, const double *p, const doubl
 /* The GrPanelAdd for this processor (gustrom_linalg.c); all give the same results. */
 GR_INTERNAL GrPanelAdd *gr_panel_kernel(void);
 
+/* s (GR_PANEL) += the band of k x k blocks b (2 k - 1 diagonals of GR_PANEL rows) times x: s[l] +=
+ * b[e GR_PANEL + l] x[l + e - (k - 1)] for e = 0 .. 2 k - 2 in order (x readable from x - (k - 1)) */
+GR_INTERNAL void gr_band_add(size_t k, const double *b, const double *x, double *s);
+
 /* The positions of the entries of x (m) that are not exactly zero, ascending, into nz; their number. */
 GR_INTERNAL size_t gr_nonzero(size_t m, const double *x, size_t *nz);
 

@@ -56,6 +56,7 @@
 #define MAX_AUGMENTED 1600u
 #define PAYLOAD_HEADER 32u
 #define MAX_BLOCK (MAX_AUGMENTED / 3u)
+#define BAND_BLOCK 4u                    /* a step panel whose blocks are all this small is a band panel */
 
 static const char COUPLED_OUTPUTS[27][GR_NAME_MAX] = {
     "motion.x", "motion.y", "motion.z", "motion.phi", "motion.theta", "motion.psi",
@@ -95,10 +96,11 @@ typedef struct {
     double *panels;                      /* the step panels (StatePanel) */
 } Hold;
 
-/* Panel b of the step: states b GR_PANEL ..., the Phi_b columns c0 .. c0 + cols - 1 of their blocks, then
- * the 2 q columns of [G0 h G1]; at offset in a hold's panels. */
+/* Panel b of the step: states b GR_PANEL ..., the Phi_b columns c0 .. c0 + cols - 1 of their blocks (band 0)
+ * or, when no block is larger than band <= BAND_BLOCK, the 2 band - 1 diagonals of blockdiag(Phi_b) at its
+ * rows (gr_band_add), then the 2 q columns of [G0 h G1]; at offset in a hold's panels. */
 typedef struct {
-    size_t c0, cols, offset;
+    size_t c0, cols, band, offset;
 } StatePanel;
 
 typedef struct {
@@ -120,6 +122,7 @@ typedef struct {
     double *state, *v, *chi0, *z;
     size_t n_state;
     double *y, *y_z, *y_u, *work;        /* outputs y = y_z + y_u; scratch of r + 2 p + 2 q */
+    double *z_band;                      /* z between BAND_BLOCK - 1 zeros before and after the panel rows */
     size_t *nz, *nz_w;                   /* positions of nonzero entries (gr_nonzero), max(2 m, r) each */
     unsigned stale;                      /* STALE_Z | STALE_U */
 } Rom;
@@ -259,22 +262,27 @@ static int read_matrices(Rom *rom, const unsigned char *q, GrMsg *msg)
            gr_read_f64s(&q, w == &COUPLED ? r : 6, 6, rom->extra, w == &COUPLED ? "initial_map" : "added_mass", msg);
 }
 
-/* The layout of the step panels: each covers the blocks of its states. */
+/* The layout of the step panels: each covers the blocks of its states, as a band if they are small. */
 static void state_panels(Rom *rom)
 {
     size_t b, blk = 0, o = 0, offset = 0;
     for (b = 0; b < rom->n_sp; b++) {
         StatePanel *sp = &rom->sp[b];
         const size_t first = b * GR_PANEL, last = (first + GR_PANEL < rom->r ? first + GR_PANEL : rom->r) - 1;
-        size_t end, k;
+        size_t end, k, kmax = 0;
         while (o + rom->block[blk] <= first)          /* the block of the first state */
             o += rom->block[blk++];
-        for (end = o, k = blk; end + rom->block[k] <= last; k++)   /* ... and of the last */
+        for (end = o, k = blk;; k++) {                /* ... to that of the last */
+            kmax = rom->block[k] > kmax ? rom->block[k] : kmax;
+            if (end + rom->block[k] > last)
+                break;
             end += rom->block[k];
+        }
         sp->c0 = o;
         sp->cols = end + rom->block[k] - o;
+        sp->band = kmax <= BAND_BLOCK ? kmax : 0;
         sp->offset = offset;
-        offset += GR_PANEL * (sp->cols + 2 * rom->q);
+        offset += GR_PANEL * ((sp->band ? 2 * sp->band - 1 : sp->cols) + 2 * rom->q);
     }
     rom->hold_size = offset;
 }
@@ -345,7 +353,8 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->lam = (double *)malloc(n_mat * sizeof(double));
     rom->vars = (GrVariable *)calloc(n_vars, sizeof(GrVariable));
     rom->state = (double *)calloc(rom->n_state, sizeof(double));
-    rom->y = (double *)calloc(3 * p + r + 2 * p + 2 * rom->q, sizeof(double));
+    rom->y = (double *)calloc(3 * p + r + 2 * p + 2 * rom->q + gr_panel_rows(r) + 2 * (BAND_BLOCK - 1),
+                              sizeof(double));
     rom->load_stations = (GrStation *)calloc(rom->nl + 1, sizeof(GrStation));
     rom->nz = (size_t *)malloc(2 * (2 * m > r ? 2 * m : r) * sizeof(size_t));
     if (rom->block == NULL || rom->lam == NULL || rom->vars == NULL || rom->state == NULL || rom->y == NULL ||
@@ -381,6 +390,7 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->y_u = rom->y_z + p;
     rom->work = rom->y_u + p;
     rom->nz_w = rom->nz + (2 * m > r ? 2 * m : r);
+    rom->z_band = rom->work + r + 2 * p + 2 * rom->q + (BAND_BLOCK - 1);
     rom->stale = STALE_Z | STALE_U;
     name_variables(rom, gr_le_u32(payload + 16));
     return rom;
@@ -560,7 +570,8 @@ static GrExpmResult discretise_block(const Rom *rom, size_t o, size_t k, const d
     return GR_EXPM_OK;
 }
 
-/* The step panels of a hold from the blocks Phi_b (packed) and the rows of [G0 h G1] (r x 2q). */
+/* The step panels of a hold from the blocks Phi_b (packed) and the rows of [G0 h G1] (r x 2q): row o + i,
+ * column o + l of Phi in column o + l - c0 of a dense panel, on diagonal l - i of a band panel. */
 static void pack_step(const Rom *rom, const double *phi, const double *g, double *panels)
 {
     const size_t q2 = 2 * rom->q;
@@ -570,11 +581,12 @@ static void pack_step(const Rom *rom, const double *phi, const double *g, double
         const size_t k = rom->block[b];
         for (i = 0; i < k; i++) {
             const StatePanel *sp = &rom->sp[(o + i) / GR_PANEL];
+            const size_t width = sp->band ? 2 * sp->band - 1 : sp->cols;
             double *row = panels + sp->offset + (o + i) % GR_PANEL;
             for (l = 0; l < k; l++)
-                row[(o + l - sp->c0) * GR_PANEL] = phi[i * k + l];
+                row[(sp->band ? l + sp->band - 1 - i : o + l - sp->c0) * GR_PANEL] = phi[i * k + l];
             for (l = 0; l < q2; l++)
-                row[(sp->cols + l) * GR_PANEL] = g[(o + i) * q2 + l];
+                row[(width + l) * GR_PANEL] = g[(o + i) * q2 + l];
         }
         phi += k * k;
         o += k;
@@ -647,18 +659,23 @@ static const Hold *hold_for(Rom *rom, double t, double h, GrMsg *msg)
     return hold;
 }
 
-/* zn = blockdiag(Phi_b) z + [G0 h G1] w, panel by panel, the exact zeros of z and w skipped */
+/* zn = blockdiag(Phi_b) z + [G0 h G1] w, panel by panel (dense: the exact zeros of z skipped) and the exact
+ * zeros of w skipped; for every row the terms in column order */
 static void advance(const Rom *rom, const Hold *hold, const double *w, double *zn)
 {
     const size_t n_w = gr_nonzero(2 * rom->q, w, rom->nz_w);
     size_t b;
+    memcpy(rom->z_band, rom->z, rom->r * sizeof *rom->z);
     for (b = 0; b < rom->n_sp; b++) {
         const StatePanel *sp = &rom->sp[b];
         const double *panel = hold->panels + sp->offset;
         const size_t i = b * GR_PANEL, n = rom->r - i < GR_PANEL ? rom->r - i : GR_PANEL;
         double s[GR_PANEL] = {0.0};
-        rom->add(gr_nonzero(sp->cols, rom->z + sp->c0, rom->nz), rom->nz, panel, rom->z + sp->c0, s);
-        rom->add(n_w, rom->nz_w, panel + GR_PANEL * sp->cols, w, s);
+        if (sp->band)
+            gr_band_add(sp->band, panel, rom->z_band + i, s);
+        else
+            rom->add(gr_nonzero(sp->cols, rom->z + sp->c0, rom->nz), rom->nz, panel, rom->z + sp->c0, s);
+        rom->add(n_w, rom->nz_w, panel + GR_PANEL * (sp->band ? 2 * sp->band - 1 : sp->cols), w, s);
         memcpy(zn + i, s, n * sizeof *s);
     }
 }
