@@ -1,7 +1,7 @@
 /* Matrix products, an LU solve with partial pivoting and the matrix exponential.
  *
  * Matrix-vector products run on row panels: GR_PANEL rows stored column by column (zero rows pad
- * the last panel), so that the compiler vectorises y[i..i+15] += P[j] x[j] across rows while every
+ * the last panel), so that the compiler vectorises y[i..i+31] += P[j] x[j] across rows while every
  * row still sums its terms in column order j, without fused multiply-adds: the same rounding with
  * any vector width, compiler or platform. On x86-64 with AVX2 (GCC, Clang) gr_panel_kernel picks
  * that loop compiled for AVX2, else the baseline (SSE2) build of it: the same operations. The loop
@@ -51,21 +51,23 @@ void gr_pack_panels(size_t n, size_t m, const double *a, size_t width, size_t co
             p[(i / GR_PANEL) * GR_PANEL * width + (col + j) * GR_PANEL + i % GR_PANEL] = a[i * m + j];
 }
 
-/* Sixteen independent sums (the vector lanes), each over the columns nz[k] in ascending order. */
+/* The GR_PANEL lanes of panel_add */
+#define GR_LANES(F) F(0) F(1) F(2) F(3) F(4) F(5) F(6) F(7) F(8) F(9) F(10) F(11) F(12) F(13) F(14) F(15) \
+    F(16) F(17) F(18) F(19) F(20) F(21) F(22) F(23) F(24) F(25) F(26) F(27) F(28) F(29) F(30) F(31)
+#define GR_LOAD(l) double s##l = s[l];
+#define GR_MUL_ADD(l) s##l += pj[l] * xj;
+#define GR_STORE(l) s[l] = s##l;
+
+/* GR_PANEL independent sums (the vector lanes), each over the columns nz[k] in ascending order. */
 static GR_INLINE void panel_add(size_t n, const size_t *nz, const double *p, const double *x, double *s)
 {
-    double s0 = s[0], s1 = s[1], s2 = s[2], s3 = s[3], s4 = s[4], s5 = s[5], s6 = s[6], s7 = s[7];
-    double s8 = s[8], s9 = s[9], s10 = s[10], s11 = s[11], s12 = s[12], s13 = s[13], s14 = s[14], s15 = s[15];
     size_t k;
+    GR_LANES(GR_LOAD)
     for (k = 0; k < n; k++) {
         const double xj = x[nz[k]], *pj = p + nz[k] * GR_PANEL;
-        s0 += pj[0] * xj; s1 += pj[1] * xj; s2 += pj[2] * xj; s3 += pj[3] * xj;
-        s4 += pj[4] * xj; s5 += pj[5] * xj; s6 += pj[6] * xj; s7 += pj[7] * xj;
-        s8 += pj[8] * xj; s9 += pj[9] * xj; s10 += pj[10] * xj; s11 += pj[11] * xj;
-        s12 += pj[12] * xj; s13 += pj[13] * xj; s14 += pj[14] * xj; s15 += pj[15] * xj;
+        GR_LANES(GR_MUL_ADD)
     }
-    s[0] = s0; s[1] = s1; s[2] = s2; s[3] = s3; s[4] = s4; s[5] = s5; s[6] = s6; s[7] = s7;
-    s[8] = s8; s[9] = s9; s[10] = s10; s[11] = s11; s[12] = s12; s[13] = s13; s[14] = s14; s[15] = s15;
+    GR_LANES(GR_STORE)
 }
 
 static void panel_add_baseline(size_t n, const size_t *nz, const double *p, const double *x, double *s)

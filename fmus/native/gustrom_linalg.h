@@ -8,7 +8,7 @@
 
 /* Rows per panel of the panel layout (gustrom_linalg.c): row i, column j of an n x m matrix is
  * p[(i / GR_PANEL) * GR_PANEL * m + j * GR_PANEL + i % GR_PANEL]. */
-#define GR_PANEL 16
+#define GR_PANEL 32
 
 /* n rounded up to whole panels */
 GR_INTERNAL size_t gr_panel_rows(size_t n);
