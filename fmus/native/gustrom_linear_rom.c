@@ -9,17 +9,19 @@
  * C_z = C T and D_xi = D + C B'. doStep(t, h) extrapolates u with its rate input over the step,
  * u(t + s) = u + s u', and steps z exactly for that input, block by block:
  *
- *   z_b(t + h) = Phi_b z_b + G0_b (R u) + G1_b (R h u'),   G0_b = Psi0_b Q_b,  G1_b = Psi1_b Q_b,
+ *   z_b(t + h) = Phi_b z_b + G0_b u + G1_b (h u'),   G0_b = Psi0_b W_b,  G1_b = Psi1_b W_b,  W = Q R,
  *   [Phi_b Psi0_b Psi1_b] = first k_b rows of exp([[Lambda_b h, I h, 0], [0, 0, I], [0, 0, 0]])
  *
  * (Van Loan 1978; exp by gr_expm_van_loan), kept for the last GR_HOLDS distinct h with h G1 in place of G1 (an h
- * within the round-off of a master's time difference of a kept one uses that one, same_step). A step
- * costs 2 q m for R u and R u' and, per panel of GR_PANEL states (gustrom_linalg.h), the Phi_b columns
- * of its blocks and 2 q columns of [G0 h G1], stored together. The outputs are kept in two parts,
- * C_z z (recomputed when z changes) and D_xi u + D' u' (when an input changes), so each is computed
- * once per step. Every product skips the columns of the exact zeros of its vector (gust.v[i] under a
- * vertical gust, every station the discrete gust is not at): the same numbers, zeros perhaps of the other
- * sign (gr_panel_matvec). The initial state is z0 = initial_map_z chi0 - S u0 with
+ * within the round-off of a master's time difference of a kept one uses that one, same_step). The low rank q
+ * of the payload makes the discretisation cheap (W formed once); the step multiplies the full r x 2 m map
+ * [G0 h G1] with (u, u'), skipping the columns of the exact zeros of (u, u') (gr_panel_matvec: the same numbers,
+ * zeros perhaps of the other sign): a vertical gust leaves every gust.v[i] at 0, a discrete gust is at no
+ * station for most of a run, and a step then costs far less than the 2 q (m + r) of (R u, R u') first
+ * (docs/design.md §8.11). Per panel of GR_PANEL states (gustrom_linalg.h) the step holds the Phi_b of its
+ * blocks (dense columns, or diagonals of a band of small blocks) and the 2 m columns of [G0 h G1]. The
+ * outputs are kept in two parts, C_z z (recomputed when z changes) and D_xi u + D' u' (when an input
+ * changes), so each is computed once per step, skipping exact zeros alike. The initial state is z0 = initial_map_z chi0 - S u0 with
  * chi0 = initial.x ... initial.psi (CoupledGustROM; initial_map_z = T^-1 initial_map) or 0 (GustROM),
  * S = T^-1 B'.
  *
@@ -109,7 +111,8 @@ typedef struct {
     uint32_t vr_extra, vr_input, vr_output, n_vars;
     uint32_t *block;                     /* k_1 ... k_nb */
     double *lam, *Q, *R, *C, *D_xi, *D_rate, *S, *station, *extra;  /* extra: initial_map_z or added_mass */
-    double *R_p, *C_p, *D_p;             /* R, C_z and [D_xi D'] in panels; one allocation at R_p */
+    double *W;                           /* W = Q R (r x m) */
+    double *C_p, *D_p;                   /* C_z and [D_xi D'] in panels; one allocation at C_p */
     StatePanel *sp;
     size_t n_sp, hold_size;              /* step panels, doubles per hold */
     GrPanelAdd *add;                     /* gr_panel_kernel() */
@@ -121,7 +124,7 @@ typedef struct {
     /* the FMU state: started flag, inputs u and rates u', chi0 (CoupledGustROM), z */
     double *state, *v, *chi0, *z;
     size_t n_state;
-    double *y, *y_z, *y_u, *work;        /* outputs y = y_z + y_u; scratch of r + 2 p + 2 q */
+    double *y, *y_z, *y_u, *work;        /* outputs y = y_z + y_u; scratch of r + 2 p */
     double *z_band;                      /* z between BAND_BLOCK - 1 zeros before and after the panel rows */
     size_t *nz, *nz_w;                   /* positions of nonzero entries (gr_nonzero), max(2 m, r) each */
     unsigned stale;                      /* STALE_Z | STALE_U */
@@ -140,7 +143,8 @@ static void destroy(void *model)
         free(rom->holds[k].panels);
     free(rom->block);
     free(rom->lam);
-    free(rom->R_p);
+    free(rom->W);
+    free(rom->C_p);
     free(rom->sp);
     free(rom->vars);
     free(rom->load_stations);
@@ -282,23 +286,36 @@ static void state_panels(Rom *rom)
         sp->cols = end + rom->block[k] - o;
         sp->band = kmax <= BAND_BLOCK ? kmax : 0;
         sp->offset = offset;
-        offset += GR_PANEL * ((sp->band ? 2 * sp->band - 1 : sp->cols) + 2 * rom->q);
+        offset += GR_PANEL * ((sp->band ? 2 * sp->band - 1 : sp->cols) + 2 * rom->m);
     }
     rom->hold_size = offset;
 }
 
-/* R, C_z and [D_xi D'] in panels, the step panels' layout; 0 when out of memory. */
+/* W = Q R, row by row, each entry summed in the order of the rank index */
+static void input_map(Rom *rom)
+{
+    size_t i, j, l;
+    for (i = 0; i < rom->r; i++)
+        for (j = 0; j < rom->m; j++) {
+            double s = 0.0;
+            for (l = 0; l < rom->q; l++)
+                s += rom->Q[i * rom->q + l] * rom->R[l * rom->m + j];
+            rom->W[i * rom->m + j] = s;
+        }
+}
+
+/* W, C_z and [D_xi D'] in panels, the step panels' layout; 0 when out of memory. */
 static int pack(Rom *rom)
 {
-    const size_t r = rom->r, m = rom->m, p = rom->p, n_r = gr_panel_rows(rom->q) * m, n_c = gr_panel_rows(p) * r;
+    const size_t r = rom->r, m = rom->m, p = rom->p, n_c = gr_panel_rows(p) * r;
     rom->n_sp = gr_panel_rows(r) / GR_PANEL;
-    rom->R_p = (double *)calloc(n_r + n_c + gr_panel_rows(p) * 2 * m, sizeof(double));
+    rom->W = (double *)malloc(r * m * sizeof(double));
+    rom->C_p = (double *)calloc(n_c + gr_panel_rows(p) * 2 * m, sizeof(double));
     rom->sp = (StatePanel *)malloc(rom->n_sp * sizeof *rom->sp);
-    if (rom->R_p == NULL || rom->sp == NULL)
+    if (rom->W == NULL || rom->C_p == NULL || rom->sp == NULL)
         return 0;
-    rom->C_p = rom->R_p + n_r;
     rom->D_p = rom->C_p + n_c;
-    gr_pack_panels(rom->q, m, rom->R, m, 0, rom->R_p);
+    input_map(rom);
     gr_pack_panels(p, r, rom->C, r, 0, rom->C_p);
     gr_pack_panels(p, m, rom->D_xi, 2 * m, 0, rom->D_p);
     gr_pack_panels(p, m, rom->D_rate, 2 * m, m, rom->D_p);
@@ -353,8 +370,7 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->lam = (double *)malloc(n_mat * sizeof(double));
     rom->vars = (GrVariable *)calloc(n_vars, sizeof(GrVariable));
     rom->state = (double *)calloc(rom->n_state, sizeof(double));
-    rom->y = (double *)calloc(3 * p + r + 2 * p + 2 * rom->q + gr_panel_rows(r) + 2 * (BAND_BLOCK - 1),
-                              sizeof(double));
+    rom->y = (double *)calloc(3 * p + r + 2 * p + gr_panel_rows(r) + 2 * (BAND_BLOCK - 1), sizeof(double));
     rom->load_stations = (GrStation *)calloc(rom->nl + 1, sizeof(GrStation));
     rom->nz = (size_t *)malloc(2 * (2 * m > r ? 2 * m : r) * sizeof(size_t));
     if (rom->block == NULL || rom->lam == NULL || rom->vars == NULL || rom->state == NULL || rom->y == NULL ||
@@ -390,7 +406,7 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->y_u = rom->y_z + p;
     rom->work = rom->y_u + p;
     rom->nz_w = rom->nz + (2 * m > r ? 2 * m : r);
-    rom->z_band = rom->work + r + 2 * p + 2 * rom->q + (BAND_BLOCK - 1);
+    rom->z_band = rom->work + r + 2 * p + (BAND_BLOCK - 1);
     rom->stale = STALE_Z | STALE_U;
     name_variables(rom, gr_le_u32(payload + 16));
     return rom;
@@ -536,12 +552,12 @@ static GrStatus start(void *model, double t, GrMsg *msg)
 /* stepping                                                                                    */
 /* ------------------------------------------------------------------------------------------ */
 /* Block b (size k, first state o) of the hold of step h: Phi_b from exp of its Van Loan matrix (the first
- * k rows of big, in the form of gr_expm_van_loan), and the rows o..o+k-1 of [G0 h G1] = [Psi0_b Q_b,
- * h Psi1_b Q_b]; a GrExpmResult. */
+ * k rows of big, in the form of gr_expm_van_loan), and the rows o..o+k-1 of [G0 h G1] = [Psi0_b W_b,
+ * h Psi1_b W_b]; a GrExpmResult. */
 static GrExpmResult discretise_block(const Rom *rom, size_t o, size_t k, const double *lam, double h, double *big,
                                      double *phi, double *g)
 {
-    const size_t n = 3 * k, q = rom->q, size = gr_van_loan_size(k);
+    const size_t n = 3 * k, m = rom->m, size = gr_van_loan_size(k);
     double *e = big + size;
     size_t i, j, l;
     GrExpmResult result;
@@ -557,24 +573,24 @@ static GrExpmResult discretise_block(const Rom *rom, size_t o, size_t k, const d
         return result;
     for (i = 0; i < k; i++) {
         memcpy(phi + i * k, e + i * n, k * sizeof *phi);
-        for (j = 0; j < q; j++) {
+        for (j = 0; j < m; j++) {
             double s0 = 0.0, s1 = 0.0;
             for (l = 0; l < k; l++) {
-                s0 += e[i * n + k + l] * rom->Q[(o + l) * q + j];
-                s1 += e[i * n + 2 * k + l] * rom->Q[(o + l) * q + j];
+                s0 += e[i * n + k + l] * rom->W[(o + l) * m + j];
+                s1 += e[i * n + 2 * k + l] * rom->W[(o + l) * m + j];
             }
-            g[(o + i) * 2 * q + j] = s0;
-            g[(o + i) * 2 * q + q + j] = h * s1;
+            g[(o + i) * 2 * m + j] = s0;
+            g[(o + i) * 2 * m + m + j] = h * s1;
         }
     }
     return GR_EXPM_OK;
 }
 
-/* The step panels of a hold from the blocks Phi_b (packed) and the rows of [G0 h G1] (r x 2q): row o + i,
+/* The step panels of a hold from the blocks Phi_b (packed) and the rows of [G0 h G1] (r x 2m): row o + i,
  * column o + l of Phi in column o + l - c0 of a dense panel, on diagonal l - i of a band panel. */
 static void pack_step(const Rom *rom, const double *phi, const double *g, double *panels)
 {
-    const size_t q2 = 2 * rom->q;
+    const size_t m2 = 2 * rom->m;
     size_t b, i, l, o = 0;
     memset(panels, 0, rom->hold_size * sizeof *panels);
     for (b = 0; b < rom->nb; b++) {
@@ -585,8 +601,8 @@ static void pack_step(const Rom *rom, const double *phi, const double *g, double
             double *row = panels + sp->offset + (o + i) % GR_PANEL;
             for (l = 0; l < k; l++)
                 row[(sp->band ? l + sp->band - 1 - i : o + l - sp->c0) * GR_PANEL] = phi[i * k + l];
-            for (l = 0; l < q2; l++)
-                row[(width + l) * GR_PANEL] = g[(o + i) * q2 + l];
+            for (l = 0; l < m2; l++)
+                row[(width + l) * GR_PANEL] = g[(o + i) * m2 + l];
         }
         phi += k * k;
         o += k;
@@ -602,7 +618,7 @@ static int discretise(const Rom *rom, double h, Hold *hold, GrMsg *msg)
     GrExpmResult result = GR_EXPM_OK;
     for (b = 0; b < rom->nb; b++)
         kmax = rom->block[b] > kmax ? rom->block[b] : kmax;
-    big = (double *)malloc((2 * gr_van_loan_size(kmax) + rom->n_lam + 2 * rom->r * rom->q) * sizeof(double));
+    big = (double *)malloc((2 * gr_van_loan_size(kmax) + rom->n_lam + 2 * rom->r * rom->m) * sizeof(double));
     if (big == NULL) {
         gr_msg(msg, "out of memory for the discretisation of the step %.17g s", h);
         return 0;
@@ -659,11 +675,11 @@ static const Hold *hold_for(Rom *rom, double t, double h, GrMsg *msg)
     return hold;
 }
 
-/* zn = blockdiag(Phi_b) z + [G0 h G1] w, panel by panel (dense: the exact zeros of z skipped) and the exact
- * zeros of w skipped; for every row the terms in column order */
-static void advance(const Rom *rom, const Hold *hold, const double *w, double *zn)
+/* zn = blockdiag(Phi_b) z + [G0 h G1] (u, u'), panel by panel (dense: the exact zeros of z skipped) and the
+ * exact zeros of (u, u') skipped; for every row the terms in column order */
+static void advance(const Rom *rom, const Hold *hold, double *zn)
 {
-    const size_t n_w = gr_nonzero(2 * rom->q, w, rom->nz_w);
+    const size_t n_v = gr_nonzero(2 * rom->m, rom->v, rom->nz_w);
     size_t b;
     memcpy(rom->z_band, rom->z, rom->r * sizeof *rom->z);
     for (b = 0; b < rom->n_sp; b++) {
@@ -675,7 +691,7 @@ static void advance(const Rom *rom, const Hold *hold, const double *w, double *z
             gr_band_add(sp->band, panel, rom->z_band + i, s);
         else
             rom->add(gr_nonzero(sp->cols, rom->z + sp->c0, rom->nz), rom->nz, panel, rom->z + sp->c0, s);
-        rom->add(n_w, rom->nz_w, panel + GR_PANEL * (sp->band ? 2 * sp->band - 1 : sp->cols), w, s);
+        rom->add(n_v, rom->nz_w, panel + GR_PANEL * (sp->band ? 2 * sp->band - 1 : sp->cols), rom->v, s);
         memcpy(zn + i, s, n * sizeof *s);
     }
 }
@@ -683,15 +699,13 @@ static void advance(const Rom *rom, const Hold *hold, const double *w, double *z
 static GrStatus step(void *model, double t, double h, GrMsg *msg)
 {
     Rom *rom = (Rom *)model;
-    const size_t r = rom->r, m = rom->m, p = rom->p, q = rom->q;
-    double *zn = rom->work, *y_zn = zn + r, *yn = y_zn + p, *w = yn + p;
+    const size_t r = rom->r, p = rom->p;
+    double *zn = rom->work, *y_zn = zn + r, *yn = y_zn + p;
     const Hold *hold = hold_for(rom, t, h, msg);
     size_t k;
     if (hold == NULL)
         return GR_ERROR;
-    product(rom, q, m, rom->R_p, rom->v, w);     /* w = (R u, R u') */
-    product(rom, q, m, rom->R_p, rom->v + m, w + q);
-    advance(rom, hold, w, zn);
+    advance(rom, hold, zn);
     if (!gr_all_finite(r, zn)) {
         gr_msg(msg, "the state would become non-finite in the step of %.17g s: the inputs are too large", h);
         return GR_ERROR;
