@@ -34,13 +34,14 @@
  *                                table lives as long as the model. Value reference 0 is reserved
  *                                (FMI 3: the independent variable time, handled by the runtime).
  *   reset(model)                 back to the state create left (fmi2Reset / fmi3Reset).
- *   set(model, vr, value)        store a value; the runtime has checked vr, the type, that the
- *                                variable may be set now and that the value is finite (Integer
- *                                and Boolean values travel as doubles holding integers).
- *   get(model, t, vr, value, msg)  read a value at the FMU's time t (the start time during
- *                                initialisation; outputs computed lazily from the current state,
- *                                parameters and inputs); *value always written, GR_ERROR with msg if
- *                                it is not finite or the parameters do not allow outputs.
+ *   set(model, vr, n, value)     store the n values value[i] of vr[i]; the runtime has checked each vr,
+ *                                the type, that the variable may be set now and that the value is
+ *                                finite (Integer and Boolean values travel as doubles holding integers).
+ *   get(model, t, vr, n, value, msg)  read the n values of vr[i] (none 0) into value[i] at the FMU's time t
+ *                                (the start time during initialisation; outputs computed lazily from the
+ *                                current state, parameters and inputs); every value written, GR_ERROR with
+ *                                msg for the first that is not finite or if the parameters do not allow
+ *                                outputs (gr_get_each).
  *   start(model, t, msg)         leave initialisation at the start time t: check the parameters,
  *                                compute the initial state from them and the inputs; GR_ERROR with
  *                                msg if they are refused or a value is not finite.
@@ -108,6 +109,29 @@ GR_INTERNAL GrVariable *gr_define(GrVariable *var, GrType type, GrCausality caus
 #endif
     ;
 
+/* A core's get of one value (the contract's get for n = 1). */
+typedef GrStatus GrGetOne(void *model, double t, uint32_t vr, double *value, GrMsg *msg);
+
+#if defined(__GNUC__)
+#define GR_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define GR_ALWAYS_INLINE inline
+#endif
+
+/* The contract's get from a core's get of one value: every value read, msg from the first failure. Inlined with
+ * a GR_ALWAYS_INLINE `one`, so that the loop has no call per value. */
+static GR_ALWAYS_INLINE GrStatus gr_get_each(GrGetOne *one, void *model, double t, const uint32_t vr[], size_t n,
+                                   double value[], GrMsg *msg)
+{
+    GrStatus status = GR_OK;
+    GrMsg later;
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (one(model, t, vr[i], &value[i], status == GR_OK ? msg : &later) != GR_OK)
+            status = GR_ERROR;
+    return status;
+}
+
 /* Block ids of the resource container. */
 enum { GR_BLOCK_COUPLED_ROM = 1, GR_BLOCK_GUST_ROM = 2, GR_BLOCK_GUST_GENERATOR = 3, GR_BLOCK_FLIGHT_DYNAMICS = 4 };
 
@@ -118,8 +142,8 @@ typedef struct GrBlock {
     void (*destroy)(void *model);
     const GrVariable *(*variables)(const void *model, uint32_t *n);
     void (*reset)(void *model);
-    void (*set)(void *model, uint32_t vr, double value);
-    GrStatus (*get)(void *model, double t, uint32_t vr, double *value, GrMsg *msg);
+    void (*set)(void *model, const uint32_t vr[], size_t n, const double value[]);
+    GrStatus (*get)(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg);
     GrStatus (*start)(void *model, double t, GrMsg *msg);
     GrStatus (*step)(void *model, double t, double h, GrMsg *msg);
     size_t (*state_size)(const void *model);

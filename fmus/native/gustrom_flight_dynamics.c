@@ -450,7 +450,7 @@ static void *create(const unsigned char *payload, size_t size, GrMsg *msg)
 /* The state: x once started, else the initial state of the parameters. */
 static const double *state(const Flight *f) { return f->v.own[0] != 0.0 ? f->v.own + 1 : f->x0; }
 
-static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
+static GR_ALWAYS_INLINE GrStatus get_one(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
 {
     Flight *f = (Flight *)model;
     (void)t;                     /* time invariant */
@@ -469,6 +469,11 @@ static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *ms
         return GR_ERROR;
     }
     return GR_OK;
+}
+
+static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
+{
+    return gr_get_each(get_one, model, t, vr, n, value, msg);
 }
 
 /* Commit state x and the outputs in v.next. */

@@ -397,7 +397,7 @@ static void *create(const unsigned char *payload, size_t size, GrMsg *msg)
     return g;
 }
 
-static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
+static GR_ALWAYS_INLINE GrStatus get_one(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
 {
     Gust *g = (Gust *)model;
     if (vr > g->v.n_starts && (g->v.dirty || t != g->t_out)) {
@@ -414,6 +414,11 @@ static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *ms
         return GR_ERROR;
     }
     return GR_OK;
+}
+
+static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
+{
+    return gr_get_each(get_one, model, t, vr, n, value, msg);
 }
 
 static GrStatus start(void *model, double t, GrMsg *msg)

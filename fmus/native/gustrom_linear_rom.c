@@ -126,7 +126,9 @@ typedef struct {
     size_t n_state;
     double *y, *y_z, *y_u, *work;        /* outputs y = y_z + y_u; scratch of r + 2 p */
     double *z_band;                      /* z between BAND_BLOCK - 1 zeros before and after the panel rows */
-    size_t *nz, *nz_w;                   /* positions of nonzero entries (gr_nonzero), max(2 m, r) each */
+    size_t *nz, *nz_v;                   /* positions of nonzero entries (gr_nonzero), max(2 m, r) each: */
+    size_t n_v;                          /* nz_v, n_v: those of (u, u') when nz_v_known */
+    int nz_v_known;
     unsigned stale;                      /* STALE_Z | STALE_U */
 } Rom;
 
@@ -405,7 +407,7 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->y_z = rom->y + p;
     rom->y_u = rom->y_z + p;
     rom->work = rom->y_u + p;
-    rom->nz_w = rom->nz + (2 * m > r ? 2 * m : r);
+    rom->nz_v = rom->nz + (2 * m > r ? 2 * m : r);
     rom->z_band = rom->work + r + 2 * p + (BAND_BLOCK - 1);
     rom->stale = STALE_Z | STALE_U;
     name_variables(rom, gr_le_u32(payload + 16));
@@ -437,16 +439,21 @@ static void reset(void *model)
     Rom *rom = (Rom *)model;
     memset(rom->state, 0, rom->n_state * sizeof *rom->state);
     rom->stale = STALE_Z | STALE_U;
+    rom->nz_v_known = 0;
 }
 
-static void set(void *model, uint32_t vr, double value)
+static void set(void *model, const uint32_t vr[], size_t n, const double value[])
 {
     Rom *rom = (Rom *)model;
-    if (vr >= rom->vr_input)
-        rom->v[vr - rom->vr_input] = value;
-    else
-        rom->chi0[vr - rom->vr_extra] = value;   /* initial.*: the only settable parameters */
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (vr[i] >= rom->vr_input)
+            rom->v[vr[i] - rom->vr_input] = value[i];
+        else
+            rom->chi0[vr[i] - rom->vr_extra] = value[i];   /* initial.*: the only settable parameters */
+    }
     rom->stale |= rom->state[0] == 0.0 ? STALE_Z | STALE_U : STALE_U;   /* z0 follows u and chi0 */
+    rom->nz_v_known = 0;
 }
 
 /* z0 = initial_map_z chi0 - S u (CoupledGustROM) or -S u (GustROM) */
@@ -482,9 +489,20 @@ static void product(const Rom *rom, size_t n, size_t m, const double *p, const d
     gr_panel_matvec(rom->add, n, m, p, x, rom->nz, gr_nonzero(m, x, rom->nz), y);
 }
 
+/* The number of nonzero entries of (u, u'), their positions in nz_v (computed once per change of the inputs) */
+static size_t nonzero_inputs(Rom *rom)
+{
+    if (!rom->nz_v_known) {
+        rom->n_v = gr_nonzero(2 * rom->m, rom->v, rom->nz_v);
+        rom->nz_v_known = 1;
+    }
+    return rom->n_v;
+}
+
 static void input_part(Rom *rom)
 {
-    product(rom, rom->p, 2 * rom->m, rom->D_p, rom->v, rom->y_u);
+    const size_t n_v = nonzero_inputs(rom);
+    gr_panel_matvec(rom->add, rom->p, 2 * rom->m, rom->D_p, rom->v, rom->nz_v, n_v, rom->y_u);
     rom->stale &= ~STALE_U;
 }
 
@@ -504,7 +522,7 @@ static size_t update_outputs(Rom *rom)
 
 static const char *output_name(const Rom *rom, size_t k) { return rom->vars[rom->vr_output - 1 + k].name; }
 
-static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
+static GR_ALWAYS_INLINE GrStatus get_one(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
 {
     Rom *rom = (Rom *)model;
     (void)t;                                    /* time invariant */
@@ -525,6 +543,11 @@ static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *ms
         }
     }
     return GR_OK;
+}
+
+static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
+{
+    return gr_get_each(get_one, model, t, vr, n, value, msg);
 }
 
 static GrStatus start(void *model, double t, GrMsg *msg)
@@ -677,9 +700,9 @@ static const Hold *hold_for(Rom *rom, double t, double h, GrMsg *msg)
 
 /* zn = blockdiag(Phi_b) z + [G0 h G1] (u, u'), panel by panel (dense: the exact zeros of z skipped) and the
  * exact zeros of (u, u') skipped; for every row the terms in column order */
-static void advance(const Rom *rom, const Hold *hold, double *zn)
+static void advance(Rom *rom, const Hold *hold, double *zn)
 {
-    const size_t n_v = gr_nonzero(2 * rom->m, rom->v, rom->nz_w);
+    const size_t n_v = nonzero_inputs(rom);
     size_t b;
     memcpy(rom->z_band, rom->z, rom->r * sizeof *rom->z);
     for (b = 0; b < rom->n_sp; b++) {
@@ -691,7 +714,7 @@ static void advance(const Rom *rom, const Hold *hold, double *zn)
             gr_band_add(sp->band, panel, rom->z_band + i, s);
         else
             rom->add(gr_nonzero(sp->cols, rom->z + sp->c0, rom->nz), rom->nz, panel, rom->z + sp->c0, s);
-        rom->add(n_v, rom->nz_w, panel + GR_PANEL * (sp->band ? 2 * sp->band - 1 : sp->cols), rom->v, s);
+        rom->add(n_v, rom->nz_v, panel + GR_PANEL * (sp->band ? 2 * sp->band - 1 : sp->cols), rom->v, s);
         memcpy(zn + i, s, n * sizeof *s);
     }
 }
@@ -741,6 +764,7 @@ static void load(void *model, const unsigned char *src)
     Rom *rom = (Rom *)model;
     memcpy(rom->state, src, rom->n_state * sizeof(double));
     rom->stale = STALE_Z | STALE_U;
+    rom->nz_v_known = 0;
 }
 
 const GrBlock gr_coupled_rom_block = {GR_BLOCK_COUPLED_ROM, "CoupledGustROM", create_coupled, destroy, variables,

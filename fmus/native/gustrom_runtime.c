@@ -585,15 +585,21 @@ GrStatus gr_set(GrInstance *inst, const char *fn, GrType type, const uint32_t vr
                 return GR_ERROR;
         }
     }
-    for (i = 0; i < n; i++)
-        inst->block->set(inst->model, vr[i], value_at(read, values, i));
+    if (read == gr_read_double) {            /* float64 values in one call */
+        inst->block->set(inst->model, vr, n, (const double *)values);
+        return GR_OK;
+    }
+    for (i = 0; i < n; i++) {
+        const double value = read(values, i);
+        inst->block->set(inst->model, &vr[i], 1, &value);
+    }
     return GR_OK;
 }
 
 GrStatus gr_get(GrInstance *inst, const char *fn, GrType type, const uint32_t vr[], size_t n, void *values,
                 GrWrite *write)
 {
-    size_t i;
+    size_t i, j;
     GrStatus status = GR_OK;
     if (require_phase(inst, fn, GR_INITIALIZATION | GR_STEP | GR_TERMINATED | GR_FAILED) != GR_OK)
         return GR_ERROR;
@@ -602,12 +608,21 @@ GrStatus gr_get(GrInstance *inst, const char *fn, GrType type, const uint32_t vr
     for (i = 0; i < n; i++)    /* a variable of the table of that type, else the full check */
         if (!(vr[i] - 1u < inst->n_vars && inst->kind[vr[i] - 1u] >> 4 == type) && typed(inst, fn, type, vr[i]) == NULL)
             return GR_ERROR;
-    for (i = 0; i < n; i++) {   /* all values written; the first non-finite one is reported */
+    for (i = 0; i < n; i = j) {   /* all values written; the first non-finite one is reported */
         double value;
         GrMsg msg;
+        for (j = i; write == gr_write_double && j < n && vr[j] != 0; j++)
+            ;                    /* a run of float64 values of the core, read in one call */
+        if (j > i) {
+            if (inst->block->get(inst->model, inst->time, &vr[i], j - i, (double *)values + i, &msg) != GR_OK &&
+                status == GR_OK)
+                status = gr_error(inst, "%s: %s", fn, msg.text);
+            continue;
+        }
+        j = i + 1;
         if (vr[i] == 0)          /* FMI 3's time, the only variable at 0 */
             value = inst->time;
-        else if (inst->block->get(inst->model, inst->time, vr[i], &value, &msg) != GR_OK && status == GR_OK)
+        else if (inst->block->get(inst->model, inst->time, &vr[i], 1, &value, &msg) != GR_OK && status == GR_OK)
             status = gr_error(inst, "%s: %s", fn, msg.text);
         put_value(write, values, i, value);
     }

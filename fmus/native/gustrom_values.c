@@ -200,12 +200,15 @@ void gr_values_reset(void *model)
     v->dirty = 1;
 }
 
-void gr_values_set(void *model, uint32_t vr, double value)
+void gr_values_set(void *model, const uint32_t vr[], size_t n, const double value[])
 {
     GrValues *v = (GrValues *)model;
-    v->value[vr - 1] = value;
-    if (v->vars[vr - 1].causality == GR_PARAMETER)
-        v->prepared = 0;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        v->value[vr[i] - 1] = value[i];
+        if (v->vars[vr[i] - 1].causality == GR_PARAMETER)
+            v->prepared = 0;
+    }
     v->dirty = 1;
 }
 

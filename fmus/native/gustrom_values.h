@@ -73,7 +73,7 @@ GR_INTERNAL int gr_values_finite_outputs(const GrValues *v, const double *out, G
 GR_INTERNAL void gr_values_destroy(void *model);
 GR_INTERNAL const GrVariable *gr_values_variables(const void *model, uint32_t *n);
 GR_INTERNAL void gr_values_reset(void *model);
-GR_INTERNAL void gr_values_set(void *model, uint32_t vr, double value);
+GR_INTERNAL void gr_values_set(void *model, const uint32_t vr[], size_t n, const double value[]);
 GR_INTERNAL size_t gr_values_state_size(const void *model);
 GR_INTERNAL void gr_values_save(const void *model, unsigned char *dst);
 GR_INTERNAL void gr_values_load(void *model, const unsigned char *src);
