@@ -67,7 +67,7 @@ LOG_CATEGORY = "logStatusError"        # GR_LOG_CATEGORY
 FMI_VERSIONS = (2, 3)
 PLATFORM_FOLDER = {2: "linux64", 3: "x86_64-linux"}
 #: Compiler flags of the shipped binary (also written to FMI 3.0's buildDescription.xml).
-COMPILE_FLAGS = ("-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-g0", "-Wall", "-Wextra")
+COMPILE_FLAGS = ("-std=c99", "-O3", "-fPIC", "-fvisibility=hidden", "-g0", "-Wall", "-Wextra")
 LINK_FLAGS = ("-shared", "-Wl,--build-id=none")
 #: Flags of the cross-compiled binaries: those of COMPILE_FLAGS without fused multiply-adds (which aarch64
 #: has), so that every platform rounds as x86-64 does; -s: no symbol table, no PDB. Zig's PE files carry a
