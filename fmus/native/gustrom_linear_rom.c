@@ -21,7 +21,8 @@
  * (docs/design.md §8.11). Per panel of GR_PANEL states (gustrom_linalg.h) the step holds the Phi_b of its
  * blocks (dense columns, or diagonals of a band of small blocks) and the 2 m columns of [G0 h G1]. The
  * outputs are kept in two parts, C_z z (recomputed when z changes) and D_xi u + D' u' (when an input
- * changes), so each is computed once per step, skipping exact zeros alike. The initial state is z0 = initial_map_z chi0 - S u0 with
+ * changes), so each is computed once per step, skipping exact zeros alike. The initial state is
+ * z0 = initial_map_z chi0 - S u0 with
  * chi0 = initial.x ... initial.psi (CoupledGustROM; initial_map_z = T^-1 initial_map) or 0 (GustROM),
  * S = T^-1 B'.
  *
@@ -100,7 +101,7 @@ typedef struct {
 
 /* Panel b of the step: states b GR_PANEL ..., the Phi_b columns c0 .. c0 + cols - 1 of their blocks (band 0)
  * or, when no block is larger than band <= BAND_BLOCK, the 2 band - 1 diagonals of blockdiag(Phi_b) at its
- * rows (gr_band_add), then the 2 q columns of [G0 h G1]; at offset in a hold's panels. */
+ * rows (gr_band_add), then the 2 m columns of [G0 h G1]; at offset in a hold's panels. */
 typedef struct {
     size_t c0, cols, band, offset;
 } StatePanel;
