@@ -1,10 +1,12 @@
 /* Matrix products, an LU solve with partial pivoting and the matrix exponential.
  *
  * Matrix-vector products run on row panels: GR_PANEL rows stored column by column (zero rows pad
- * the last panel), so that the compiler vectorises y[i..i+15] += P[j] x[j] across rows while every
+ * the last panel), so that the compiler vectorises y[i..i+31] += P[j] x[j] across rows while every
  * row still sums its terms in column order j, without fused multiply-adds: the same rounding with
  * any vector width, compiler or platform. On x86-64 with AVX2 (GCC, Clang) gr_panel_kernel picks
- * that loop compiled for AVX2, else the baseline (SSE2) build of it: the same operations.
+ * that loop compiled for AVX2, else the baseline (SSE2) build of it: the same operations. The loop
+ * runs over the columns whose entry of x is not exactly zero only (gr_nonzero): a skipped term
+ * p x_j = +-0 would leave every nonzero sum as it is, so the skip changes at most the sign of a zero.
  *
  * exp(M) by scaling and squaring with the [13/13] Pade approximant (Higham, SIAM J. Matrix
  * Anal. Appl. 26 (2005) 1179, Algorithm 2.3 for a 1-norm above theta_13), the algorithm of
@@ -49,30 +51,36 @@ void gr_pack_panels(size_t n, size_t m, const double *a, size_t width, size_t co
             p[(i / GR_PANEL) * GR_PANEL * width + (col + j) * GR_PANEL + i % GR_PANEL] = a[i * m + j];
 }
 
-/* Sixteen independent sums (the vector lanes), each in column order j. */
-static GR_INLINE void panel_add(size_t m, const double *p, const double *x, double *s)
+/* The GR_PANEL lanes of panel_add */
+#define GR_LANES(F) F(0) F(1) F(2) F(3) F(4) F(5) F(6) F(7) F(8) F(9) F(10) F(11) F(12) F(13) F(14) F(15) \
+    F(16) F(17) F(18) F(19) F(20) F(21) F(22) F(23) F(24) F(25) F(26) F(27) F(28) F(29) F(30) F(31)
+#define GR_LOAD(l) double s##l = s[l];
+#define GR_MUL_ADD(l) s##l += pj[l] * xj;
+#define GR_STORE(l) s[l] = s##l;
+
+/* GR_PANEL independent sums (the vector lanes), each over the columns nz[k] in ascending order. */
+static GR_INLINE void panel_add(size_t n, const size_t *nz, const double *p, const double *x, double *s)
 {
-    double s0 = s[0], s1 = s[1], s2 = s[2], s3 = s[3], s4 = s[4], s5 = s[5], s6 = s[6], s7 = s[7];
-    double s8 = s[8], s9 = s[9], s10 = s[10], s11 = s[11], s12 = s[12], s13 = s[13], s14 = s[14], s15 = s[15];
-    size_t j;
-    for (j = 0; j < m; j++, p += GR_PANEL) {
-        const double xj = x[j];
-        s0 += p[0] * xj; s1 += p[1] * xj; s2 += p[2] * xj; s3 += p[3] * xj;
-        s4 += p[4] * xj; s5 += p[5] * xj; s6 += p[6] * xj; s7 += p[7] * xj;
-        s8 += p[8] * xj; s9 += p[9] * xj; s10 += p[10] * xj; s11 += p[11] * xj;
-        s12 += p[12] * xj; s13 += p[13] * xj; s14 += p[14] * xj; s15 += p[15] * xj;
+    size_t k;
+    GR_LANES(GR_LOAD)
+    for (k = 0; k < n; k++) {
+        const double xj = x[nz[k]], *pj = p + nz[k] * GR_PANEL;
+        GR_LANES(GR_MUL_ADD)
     }
-    s[0] = s0; s[1] = s1; s[2] = s2; s[3] = s3; s[4] = s4; s[5] = s5; s[6] = s6; s[7] = s7;
-    s[8] = s8; s[9] = s9; s[10] = s10; s[11] = s11; s[12] = s12; s[13] = s13; s[14] = s14; s[15] = s15;
+    GR_LANES(GR_STORE)
 }
 
-static void panel_add_baseline(size_t m, const double *p, const double *x, double *s) { panel_add(m, p, x, s); }
+static void panel_add_baseline(size_t n, const size_t *nz, const double *p, const double *x, double *s)
+{
+    panel_add(n, nz, p, x, s);
+}
 
 #if GR_X86_AVX2
 /* The same loop compiled for AVX2 (four lanes a vector; AVX2 has no fused multiply-add, that is FMA). */
-__attribute__((target("avx2"))) static void panel_add_avx2(size_t m, const double *p, const double *x, double *s)
+__attribute__((target("avx2"))) static void panel_add_avx2(size_t n, const size_t *nz, const double *p,
+                                                           const double *x, double *s)
 {
-    panel_add(m, p, x, s);
+    panel_add(n, nz, p, x, s);
 }
 
 /* The processor has AVX2 and the operating system saves the AVX registers (CPUID, XGETBV). */
@@ -91,12 +99,33 @@ GrPanelAdd *gr_panel_kernel(void) { return have_avx2() ? panel_add_avx2 : panel_
 GrPanelAdd *gr_panel_kernel(void) { return panel_add_baseline; }
 #endif
 
-void gr_panel_matvec(GrPanelAdd *add, size_t n, size_t m, const double *p, const double *x, double *y)
+size_t gr_nonzero(size_t m, const double *x, size_t *nz)
+{
+    size_t j, n = 0;
+    for (j = 0; j < m; j++) {            /* branch free: nz[n] is overwritten until x[j] != 0 */
+        nz[n] = j;
+        n += x[j] != 0.0;
+    }
+    return n;
+}
+
+void gr_band_add(size_t k, const double *b, const double *x, double *s)
+{
+    size_t e, l;
+    for (e = 0; e < 2 * k - 1; e++, b += GR_PANEL) {
+        const double *xe = x + e - (k - 1);
+        for (l = 0; l < GR_PANEL; l++)
+            s[l] += b[l] * xe[l];
+    }
+}
+
+void gr_panel_matvec(GrPanelAdd *add, size_t n, size_t m, const double *p, const double *x, const size_t *nz,
+                     size_t n_nz, double *y)
 {
     size_t i;
     for (i = 0; i < n; i += GR_PANEL, p += GR_PANEL * m) {
         double s[GR_PANEL] = {0.0};
-        add(m, p, x, s);
+        add(n_nz, nz, p, x, s);
         memcpy(y + i, s, (n - i < GR_PANEL ? n - i : GR_PANEL) * sizeof *s);
     }
 }

@@ -9,15 +9,20 @@
  * C_z = C T and D_xi = D + C B'. doStep(t, h) extrapolates u with its rate input over the step,
  * u(t + s) = u + s u', and steps z exactly for that input, block by block:
  *
- *   z_b(t + h) = Phi_b z_b + G0_b (R u) + G1_b (R h u'),   G0_b = Psi0_b Q_b,  G1_b = Psi1_b Q_b,
+ *   z_b(t + h) = Phi_b z_b + G0_b u + G1_b (h u'),   G0_b = Psi0_b W_b,  G1_b = Psi1_b W_b,  W = Q R,
  *   [Phi_b Psi0_b Psi1_b] = first k_b rows of exp([[Lambda_b h, I h, 0], [0, 0, I], [0, 0, 0]])
  *
  * (Van Loan 1978; exp by gr_expm_van_loan), kept for the last GR_HOLDS distinct h with h G1 in place of G1 (an h
- * within the round-off of a master's time difference of a kept one uses that one, same_step). A step
- * costs 2 q m for R u and R u' and, per panel of GR_PANEL states (gustrom_linalg.h), the Phi_b columns
- * of its blocks and 2 q columns of [G0 h G1], stored together. The outputs are kept in two parts,
- * C_z z (recomputed when z changes) and D_xi u + D' u' (when an input changes), so each is computed
- * once per step. The initial state is z0 = initial_map_z chi0 - S u0 with
+ * within the round-off of a master's time difference of a kept one uses that one, same_step). The low rank q
+ * of the payload makes the discretisation cheap (W formed once); the step multiplies the full r x 2 m map
+ * [G0 h G1] with (u, u'), skipping the columns of the exact zeros of (u, u') (gr_panel_matvec: the same numbers,
+ * zeros perhaps of the other sign): a vertical gust leaves every gust.v[i] at 0, a discrete gust is at no
+ * station for most of a run, and a step then costs far less than the 2 q (m + r) of (R u, R u') first
+ * (docs/design.md §8.11). Per panel of GR_PANEL states (gustrom_linalg.h) the step holds the Phi_b of its
+ * blocks (dense columns, or diagonals of a band of small blocks) and the 2 m columns of [G0 h G1]. The
+ * outputs are kept in two parts, C_z z (recomputed when z changes) and D_xi u + D' u' (when an input
+ * changes), so each is computed once per step, skipping exact zeros alike. The initial state is
+ * z0 = initial_map_z chi0 - S u0 with
  * chi0 = initial.x ... initial.psi (CoupledGustROM; initial_map_z = T^-1 initial_map) or 0 (GustROM),
  * S = T^-1 B'.
  *
@@ -54,6 +59,7 @@
 #define MAX_AUGMENTED 1600u
 #define PAYLOAD_HEADER 32u
 #define MAX_BLOCK (MAX_AUGMENTED / 3u)
+#define BAND_BLOCK 4u                    /* a step panel whose blocks are all this small is a band panel */
 
 static const char COUPLED_OUTPUTS[27][GR_NAME_MAX] = {
     "motion.x", "motion.y", "motion.z", "motion.phi", "motion.theta", "motion.psi",
@@ -93,10 +99,11 @@ typedef struct {
     double *panels;                      /* the step panels (StatePanel) */
 } Hold;
 
-/* Panel b of the step: states b GR_PANEL ..., the Phi_b columns c0 .. c0 + cols - 1 of their blocks, then
- * the 2 q columns of [G0 h G1]; at offset in a hold's panels. */
+/* Panel b of the step: states b GR_PANEL ..., the Phi_b columns c0 .. c0 + cols - 1 of their blocks (band 0)
+ * or, when no block is larger than band <= BAND_BLOCK, the 2 band - 1 diagonals of blockdiag(Phi_b) at its
+ * rows (gr_band_add), then the 2 m columns of [G0 h G1]; at offset in a hold's panels. */
 typedef struct {
-    size_t c0, cols, offset;
+    size_t c0, cols, band, offset;
 } StatePanel;
 
 typedef struct {
@@ -105,7 +112,8 @@ typedef struct {
     uint32_t vr_extra, vr_input, vr_output, n_vars;
     uint32_t *block;                     /* k_1 ... k_nb */
     double *lam, *Q, *R, *C, *D_xi, *D_rate, *S, *station, *extra;  /* extra: initial_map_z or added_mass */
-    double *R_p, *C_p, *D_p;             /* R, C_z and [D_xi D'] in panels; one allocation at R_p */
+    double *W;                           /* W = Q R (r x m) */
+    double *C_p, *D_p;                   /* C_z and [D_xi D'] in panels; one allocation at C_p */
     StatePanel *sp;
     size_t n_sp, hold_size;              /* step panels, doubles per hold */
     GrPanelAdd *add;                     /* gr_panel_kernel() */
@@ -117,7 +125,11 @@ typedef struct {
     /* the FMU state: started flag, inputs u and rates u', chi0 (CoupledGustROM), z */
     double *state, *v, *chi0, *z;
     size_t n_state;
-    double *y, *y_z, *y_u, *work;        /* outputs y = y_z + y_u; scratch of r + 2 p + 2 q */
+    double *y, *y_z, *y_u, *work;        /* outputs y = y_z + y_u; scratch of r + 2 p */
+    double *z_band;                      /* z between BAND_BLOCK - 1 zeros before and after the panel rows */
+    size_t *nz, *nz_v;                   /* positions of nonzero entries (gr_nonzero), max(2 m, r) each: */
+    size_t n_v;                          /* nz_v, n_v: those of (u, u') when nz_v_known */
+    int nz_v_known;
     unsigned stale;                      /* STALE_Z | STALE_U */
 } Rom;
 
@@ -134,12 +146,14 @@ static void destroy(void *model)
         free(rom->holds[k].panels);
     free(rom->block);
     free(rom->lam);
-    free(rom->R_p);
+    free(rom->W);
+    free(rom->C_p);
     free(rom->sp);
     free(rom->vars);
     free(rom->load_stations);
     free(rom->state);
     free(rom->y);
+    free(rom->nz);
     free(rom);
 }
 
@@ -255,38 +269,56 @@ static int read_matrices(Rom *rom, const unsigned char *q, GrMsg *msg)
            gr_read_f64s(&q, w == &COUPLED ? r : 6, 6, rom->extra, w == &COUPLED ? "initial_map" : "added_mass", msg);
 }
 
-/* The layout of the step panels: each covers the blocks of its states. */
+/* The layout of the step panels: each covers the blocks of its states, as a band if they are small. */
 static void state_panels(Rom *rom)
 {
     size_t b, blk = 0, o = 0, offset = 0;
     for (b = 0; b < rom->n_sp; b++) {
         StatePanel *sp = &rom->sp[b];
         const size_t first = b * GR_PANEL, last = (first + GR_PANEL < rom->r ? first + GR_PANEL : rom->r) - 1;
-        size_t end, k;
+        size_t end, k, kmax = 0;
         while (o + rom->block[blk] <= first)          /* the block of the first state */
             o += rom->block[blk++];
-        for (end = o, k = blk; end + rom->block[k] <= last; k++)   /* ... and of the last */
+        for (end = o, k = blk;; k++) {                /* ... to that of the last */
+            kmax = rom->block[k] > kmax ? rom->block[k] : kmax;
+            if (end + rom->block[k] > last)
+                break;
             end += rom->block[k];
+        }
         sp->c0 = o;
         sp->cols = end + rom->block[k] - o;
+        sp->band = kmax <= BAND_BLOCK ? kmax : 0;
         sp->offset = offset;
-        offset += GR_PANEL * (sp->cols + 2 * rom->q);
+        offset += GR_PANEL * ((sp->band ? 2 * sp->band - 1 : sp->cols) + 2 * rom->m);
     }
     rom->hold_size = offset;
 }
 
-/* R, C_z and [D_xi D'] in panels, the step panels' layout; 0 when out of memory. */
+/* W = Q R, row by row, each entry summed in the order of the rank index */
+static void input_map(Rom *rom)
+{
+    size_t i, j, l;
+    for (i = 0; i < rom->r; i++)
+        for (j = 0; j < rom->m; j++) {
+            double s = 0.0;
+            for (l = 0; l < rom->q; l++)
+                s += rom->Q[i * rom->q + l] * rom->R[l * rom->m + j];
+            rom->W[i * rom->m + j] = s;
+        }
+}
+
+/* W, C_z and [D_xi D'] in panels, the step panels' layout; 0 when out of memory. */
 static int pack(Rom *rom)
 {
-    const size_t r = rom->r, m = rom->m, p = rom->p, n_r = gr_panel_rows(rom->q) * m, n_c = gr_panel_rows(p) * r;
+    const size_t r = rom->r, m = rom->m, p = rom->p, n_c = gr_panel_rows(p) * r;
     rom->n_sp = gr_panel_rows(r) / GR_PANEL;
-    rom->R_p = (double *)calloc(n_r + n_c + gr_panel_rows(p) * 2 * m, sizeof(double));
+    rom->W = (double *)malloc(r * m * sizeof(double));
+    rom->C_p = (double *)calloc(n_c + gr_panel_rows(p) * 2 * m, sizeof(double));
     rom->sp = (StatePanel *)malloc(rom->n_sp * sizeof *rom->sp);
-    if (rom->R_p == NULL || rom->sp == NULL)
+    if (rom->W == NULL || rom->C_p == NULL || rom->sp == NULL)
         return 0;
-    rom->C_p = rom->R_p + n_r;
     rom->D_p = rom->C_p + n_c;
-    gr_pack_panels(rom->q, m, rom->R, m, 0, rom->R_p);
+    input_map(rom);
     gr_pack_panels(p, r, rom->C, r, 0, rom->C_p);
     gr_pack_panels(p, m, rom->D_xi, 2 * m, 0, rom->D_p);
     gr_pack_panels(p, m, rom->D_rate, 2 * m, m, rom->D_p);
@@ -341,10 +373,11 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->lam = (double *)malloc(n_mat * sizeof(double));
     rom->vars = (GrVariable *)calloc(n_vars, sizeof(GrVariable));
     rom->state = (double *)calloc(rom->n_state, sizeof(double));
-    rom->y = (double *)calloc(3 * p + r + 2 * p + 2 * rom->q, sizeof(double));
+    rom->y = (double *)calloc(3 * p + r + 2 * p + gr_panel_rows(r) + 2 * (BAND_BLOCK - 1), sizeof(double));
     rom->load_stations = (GrStation *)calloc(rom->nl + 1, sizeof(GrStation));
+    rom->nz = (size_t *)malloc(2 * (2 * m > r ? 2 * m : r) * sizeof(size_t));
     if (rom->block == NULL || rom->lam == NULL || rom->vars == NULL || rom->state == NULL || rom->y == NULL ||
-        rom->load_stations == NULL) {
+        rom->load_stations == NULL || rom->nz == NULL) {
         destroy(rom);
         gr_msg(msg, "out of memory");
         return NULL;
@@ -375,6 +408,8 @@ static void *create(const Variant *w, const unsigned char *payload, size_t size,
     rom->y_z = rom->y + p;
     rom->y_u = rom->y_z + p;
     rom->work = rom->y_u + p;
+    rom->nz_v = rom->nz + (2 * m > r ? 2 * m : r);
+    rom->z_band = rom->work + r + 2 * p + (BAND_BLOCK - 1);
     rom->stale = STALE_Z | STALE_U;
     name_variables(rom, gr_le_u32(payload + 16));
     return rom;
@@ -405,16 +440,21 @@ static void reset(void *model)
     Rom *rom = (Rom *)model;
     memset(rom->state, 0, rom->n_state * sizeof *rom->state);
     rom->stale = STALE_Z | STALE_U;
+    rom->nz_v_known = 0;
 }
 
-static void set(void *model, uint32_t vr, double value)
+static void set(void *model, const uint32_t vr[], size_t n, const double value[])
 {
     Rom *rom = (Rom *)model;
-    if (vr >= rom->vr_input)
-        rom->v[vr - rom->vr_input] = value;
-    else
-        rom->chi0[vr - rom->vr_extra] = value;   /* initial.*: the only settable parameters */
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (vr[i] >= rom->vr_input)
+            rom->v[vr[i] - rom->vr_input] = value[i];
+        else
+            rom->chi0[vr[i] - rom->vr_extra] = value[i];   /* initial.*: the only settable parameters */
+    }
     rom->stale |= rom->state[0] == 0.0 ? STALE_Z | STALE_U : STALE_U;   /* z0 follows u and chi0 */
+    rom->nz_v_known = 0;
 }
 
 /* z0 = initial_map_z chi0 - S u (CoupledGustROM) or -S u (GustROM) */
@@ -444,9 +484,26 @@ static size_t sum_outputs(const Rom *rom, const double *y_z, double *y)
     return k;
 }
 
+/* y (n) = a x for the n x m matrix a in the panels p, the exact zeros of x skipped (gr_panel_matvec) */
+static void product(const Rom *rom, size_t n, size_t m, const double *p, const double *x, double *y)
+{
+    gr_panel_matvec(rom->add, n, m, p, x, rom->nz, gr_nonzero(m, x, rom->nz), y);
+}
+
+/* The number of nonzero entries of (u, u'), their positions in nz_v (computed once per change of the inputs) */
+static size_t nonzero_inputs(Rom *rom)
+{
+    if (!rom->nz_v_known) {
+        rom->n_v = gr_nonzero(2 * rom->m, rom->v, rom->nz_v);
+        rom->nz_v_known = 1;
+    }
+    return rom->n_v;
+}
+
 static void input_part(Rom *rom)
 {
-    gr_panel_matvec(rom->add, rom->p, 2 * rom->m, rom->D_p, rom->v, rom->y_u);
+    const size_t n_v = nonzero_inputs(rom);
+    gr_panel_matvec(rom->add, rom->p, 2 * rom->m, rom->D_p, rom->v, rom->nz_v, n_v, rom->y_u);
     rom->stale &= ~STALE_U;
 }
 
@@ -456,7 +513,7 @@ static size_t update_outputs(Rom *rom)
     if (rom->stale & STALE_Z) {
         if (rom->state[0] == 0.0)
             initial_state(rom);
-        gr_panel_matvec(rom->add, rom->p, rom->r, rom->C_p, rom->z, rom->y_z);
+        product(rom, rom->p, rom->r, rom->C_p, rom->z, rom->y_z);
     }
     if (rom->stale & STALE_U)
         input_part(rom);
@@ -466,7 +523,7 @@ static size_t update_outputs(Rom *rom)
 
 static const char *output_name(const Rom *rom, size_t k) { return rom->vars[rom->vr_output - 1 + k].name; }
 
-static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
+static GR_ALWAYS_INLINE GrStatus get_one(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
 {
     Rom *rom = (Rom *)model;
     (void)t;                                    /* time invariant */
@@ -487,6 +544,11 @@ static GrStatus get(void *model, double t, uint32_t vr, double *value, GrMsg *ms
         }
     }
     return GR_OK;
+}
+
+static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
+{
+    return gr_get_each(get_one, model, t, vr, n, value, msg);
 }
 
 static GrStatus start(void *model, double t, GrMsg *msg)
@@ -514,12 +576,12 @@ static GrStatus start(void *model, double t, GrMsg *msg)
 /* stepping                                                                                    */
 /* ------------------------------------------------------------------------------------------ */
 /* Block b (size k, first state o) of the hold of step h: Phi_b from exp of its Van Loan matrix (the first
- * k rows of big, in the form of gr_expm_van_loan), and the rows o..o+k-1 of [G0 h G1] = [Psi0_b Q_b,
- * h Psi1_b Q_b]; a GrExpmResult. */
+ * k rows of big, in the form of gr_expm_van_loan), and the rows o..o+k-1 of [G0 h G1] = [Psi0_b W_b,
+ * h Psi1_b W_b]; a GrExpmResult. */
 static GrExpmResult discretise_block(const Rom *rom, size_t o, size_t k, const double *lam, double h, double *big,
                                      double *phi, double *g)
 {
-    const size_t n = 3 * k, q = rom->q, size = gr_van_loan_size(k);
+    const size_t n = 3 * k, m = rom->m, size = gr_van_loan_size(k);
     double *e = big + size;
     size_t i, j, l;
     GrExpmResult result;
@@ -535,34 +597,36 @@ static GrExpmResult discretise_block(const Rom *rom, size_t o, size_t k, const d
         return result;
     for (i = 0; i < k; i++) {
         memcpy(phi + i * k, e + i * n, k * sizeof *phi);
-        for (j = 0; j < q; j++) {
+        for (j = 0; j < m; j++) {
             double s0 = 0.0, s1 = 0.0;
             for (l = 0; l < k; l++) {
-                s0 += e[i * n + k + l] * rom->Q[(o + l) * q + j];
-                s1 += e[i * n + 2 * k + l] * rom->Q[(o + l) * q + j];
+                s0 += e[i * n + k + l] * rom->W[(o + l) * m + j];
+                s1 += e[i * n + 2 * k + l] * rom->W[(o + l) * m + j];
             }
-            g[(o + i) * 2 * q + j] = s0;
-            g[(o + i) * 2 * q + q + j] = h * s1;
+            g[(o + i) * 2 * m + j] = s0;
+            g[(o + i) * 2 * m + m + j] = h * s1;
         }
     }
     return GR_EXPM_OK;
 }
 
-/* The step panels of a hold from the blocks Phi_b (packed) and the rows of [G0 h G1] (r x 2q). */
+/* The step panels of a hold from the blocks Phi_b (packed) and the rows of [G0 h G1] (r x 2m): row o + i,
+ * column o + l of Phi in column o + l - c0 of a dense panel, on diagonal l - i of a band panel. */
 static void pack_step(const Rom *rom, const double *phi, const double *g, double *panels)
 {
-    const size_t q2 = 2 * rom->q;
+    const size_t m2 = 2 * rom->m;
     size_t b, i, l, o = 0;
     memset(panels, 0, rom->hold_size * sizeof *panels);
     for (b = 0; b < rom->nb; b++) {
         const size_t k = rom->block[b];
         for (i = 0; i < k; i++) {
             const StatePanel *sp = &rom->sp[(o + i) / GR_PANEL];
+            const size_t width = sp->band ? 2 * sp->band - 1 : sp->cols;
             double *row = panels + sp->offset + (o + i) % GR_PANEL;
             for (l = 0; l < k; l++)
-                row[(o + l - sp->c0) * GR_PANEL] = phi[i * k + l];
-            for (l = 0; l < q2; l++)
-                row[(sp->cols + l) * GR_PANEL] = g[(o + i) * q2 + l];
+                row[(sp->band ? l + sp->band - 1 - i : o + l - sp->c0) * GR_PANEL] = phi[i * k + l];
+            for (l = 0; l < m2; l++)
+                row[(width + l) * GR_PANEL] = g[(o + i) * m2 + l];
         }
         phi += k * k;
         o += k;
@@ -578,7 +642,7 @@ static int discretise(const Rom *rom, double h, Hold *hold, GrMsg *msg)
     GrExpmResult result = GR_EXPM_OK;
     for (b = 0; b < rom->nb; b++)
         kmax = rom->block[b] > kmax ? rom->block[b] : kmax;
-    big = (double *)malloc((2 * gr_van_loan_size(kmax) + rom->n_lam + 2 * rom->r * rom->q) * sizeof(double));
+    big = (double *)malloc((2 * gr_van_loan_size(kmax) + rom->n_lam + 2 * rom->r * rom->m) * sizeof(double));
     if (big == NULL) {
         gr_msg(msg, "out of memory for the discretisation of the step %.17g s", h);
         return 0;
@@ -635,17 +699,23 @@ static const Hold *hold_for(Rom *rom, double t, double h, GrMsg *msg)
     return hold;
 }
 
-/* zn = blockdiag(Phi_b) z + [G0 h G1] w, panel by panel */
-static void advance(const Rom *rom, const Hold *hold, const double *w, double *zn)
+/* zn = blockdiag(Phi_b) z + [G0 h G1] (u, u'), panel by panel (dense: the exact zeros of z skipped) and the
+ * exact zeros of (u, u') skipped; for every row the terms in column order */
+static void advance(Rom *rom, const Hold *hold, double *zn)
 {
+    const size_t n_v = nonzero_inputs(rom);
     size_t b;
+    memcpy(rom->z_band, rom->z, rom->r * sizeof *rom->z);
     for (b = 0; b < rom->n_sp; b++) {
         const StatePanel *sp = &rom->sp[b];
         const double *panel = hold->panels + sp->offset;
         const size_t i = b * GR_PANEL, n = rom->r - i < GR_PANEL ? rom->r - i : GR_PANEL;
         double s[GR_PANEL] = {0.0};
-        rom->add(sp->cols, panel, rom->z + sp->c0, s);
-        rom->add(2 * rom->q, panel + GR_PANEL * sp->cols, w, s);
+        if (sp->band)
+            gr_band_add(sp->band, panel, rom->z_band + i, s);
+        else
+            rom->add(gr_nonzero(sp->cols, rom->z + sp->c0, rom->nz), rom->nz, panel, rom->z + sp->c0, s);
+        rom->add(n_v, rom->nz_v, panel + GR_PANEL * (sp->band ? 2 * sp->band - 1 : sp->cols), rom->v, s);
         memcpy(zn + i, s, n * sizeof *s);
     }
 }
@@ -653,22 +723,20 @@ static void advance(const Rom *rom, const Hold *hold, const double *w, double *z
 static GrStatus step(void *model, double t, double h, GrMsg *msg)
 {
     Rom *rom = (Rom *)model;
-    const size_t r = rom->r, m = rom->m, p = rom->p, q = rom->q;
-    double *zn = rom->work, *y_zn = zn + r, *yn = y_zn + p, *w = yn + p;
+    const size_t r = rom->r, p = rom->p;
+    double *zn = rom->work, *y_zn = zn + r, *yn = y_zn + p;
     const Hold *hold = hold_for(rom, t, h, msg);
     size_t k;
     if (hold == NULL)
         return GR_ERROR;
-    gr_panel_matvec(rom->add, q, m, rom->R_p, rom->v, w); /* w = (R u, R u') */
-    gr_panel_matvec(rom->add, q, m, rom->R_p, rom->v + m, w + q);
-    advance(rom, hold, w, zn);
+    advance(rom, hold, zn);
     if (!gr_all_finite(r, zn)) {
         gr_msg(msg, "the state would become non-finite in the step of %.17g s: the inputs are too large", h);
         return GR_ERROR;
     }
     if (rom->stale & STALE_U)
         input_part(rom);
-    gr_panel_matvec(rom->add, p, r, rom->C_p, zn, y_zn);
+    product(rom, p, r, rom->C_p, zn, y_zn);
     k = sum_outputs(rom, y_zn, yn);
     if (k < p) {
         gr_msg(msg, "output '%s' would become non-finite in the step of %.17g s", output_name(rom, k), h);
@@ -697,6 +765,7 @@ static void load(void *model, const unsigned char *src)
     Rom *rom = (Rom *)model;
     memcpy(rom->state, src, rom->n_state * sizeof(double));
     rom->stale = STALE_Z | STALE_U;
+    rom->nz_v_known = 0;
 }
 
 const GrBlock gr_coupled_rom_block = {GR_BLOCK_COUPLED_ROM, "CoupledGustROM", create_coupled, destroy, variables,
