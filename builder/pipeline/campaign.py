@@ -309,9 +309,9 @@ def run_campaign(path: str | Path, out: str | Path, scheduler: str | None = None
             close(client)
     by_name = {o.name: o for o in [*kept.values(), *refused.values(), *computed]}
     outcomes = [by_name[s.name] for s in campaign.points]
-    for o in outcomes:
+    for spec, o in zip(campaign.points, outcomes):
         if o.status == DONE:
-            o.folder = point_folder(out, next(s for s in campaign.points if s.name == o.name)).relative_to(out).as_posix()
+            o.folder = point_folder(out, spec).relative_to(out).as_posix()
     doc = CampaignDocument(
         campaign=str(Path(path).absolute()), aircraft=campaign.aircraft, preset=campaign.preset, scheduler=where,
         points=outcomes, envelope=merge_envelopes(outcomes),
