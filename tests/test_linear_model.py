@@ -47,6 +47,27 @@ def test_hold_is_exact_for_a_ramp() -> None:
     assert z == pytest.approx(t / 2 - 0.25 + np.exp(-2 * t) / 4, abs=1e-14)
 
 
+def test_a_large_input_matrix_costs_the_state_transition_no_accuracy() -> None:
+    """Φ of the hold is e^{Ah} to round-off however large B is (the Van Loan matrix carries Bh/β, β = 2^k):
+    with Bh as it is (‖Bh‖ ~ 1e5) the extra squarings put 3.6e-12 into Φ — an integrator's drift over a run.
+    Γ₀, Γ₁ against the closed forms of an integrator and a first-order lag."""
+    rng = np.random.default_rng(3)
+    a = np.diag([0.0, -1.0, -50.0]) + 0.1 * rng.standard_normal((3, 3))
+    a[0] = [0.0, 1.0, 0.0]
+    b = 1e7 * rng.standard_normal((3, 4))
+    h = 0.004
+    phi, g0, g1 = linear_hold(a, b, h)
+    assert np.max(np.abs(phi - la.expm(a * h))) <= 1e-15
+    big = la.expm(np.block([[a * h, b * h, np.zeros((3, 4))], [np.zeros((4, 7)), np.eye(4)],
+                            [np.zeros((4, 11))]]))
+    for mine, ref in ((g0, big[:3, 3:7]), (g1, big[:3, 7:])):
+        assert np.max(np.abs(mine - ref)) <= 1e-13 * np.max(np.abs(ref))
+    lam, bb = -3.0, np.array([[5e8]])
+    _, g0, g1 = linear_hold(np.array([[lam]]), bb, h)
+    assert g0[0, 0] == pytest.approx(bb[0, 0] * np.expm1(lam * h) / lam, rel=1e-14)
+    assert g1[0, 0] == pytest.approx(bb[0, 0] * (np.expm1(lam * h) - lam * h) / (lam ** 2 * h), rel=1e-12)
+
+
 @pytest.mark.parametrize("hold", ["rate", "linear"])
 def test_simulate_matches_an_ode_integrator(hold) -> None:
     """Inputs u(t) = (sin 3t, t²): the rate hold is second order, the linear hold too; both against solve_ivp."""

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from fmu_driver import random_model
 
-from gustrom.builder.export.modal_form import block_diagonal, modal_form, sorted_schur
+from gustrom.builder.export.modal_form import modal_form
+from gustrom.builder.reduction.modal_blocks import block_diagonal, sorted_schur
 from gustrom.core.discretisation import linear_hold
 from gustrom.core.linear_model import LinearModel, RateHold
 from gustrom.core.signals import AERO_ROM_SIGNALS, MOTION_INPUTS, MOTION_RATES, gust_inputs

@@ -39,7 +39,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from gustrom.builder.aircraft.definition import load_aircraft
-from gustrom.builder.export.modal_form import block_diagonal
+from gustrom.builder.reduction.modal_blocks import block_diagonal
 from gustrom.builder.fom.coupled import FullOrderModel, assemble
 from gustrom.builder.fom.time_domain import simulate_fom
 from gustrom.core.errors import InputError, require_positive
@@ -185,7 +185,7 @@ def rom_increments(model: LinearModel, direction: str, loads: list[str], grads: 
     The front reaches the most forward gust station at ``t_start``; ``time_s`` is uniform, from 0. The
     steps are those of :class:`~gustrom.core.linear_model.RateHold` (its matrices), ξ_{n+1} = Φ ξ_n + G v_n
     with v = (u, u̇) and G = [Γ₀, Δt Γ₁], y = C ξ + [D + C B′, D′] v, taken in the modal coordinates
-    z = T⁻¹ ξ of :func:`gustrom.builder.export.modal_form.block_diagonal`, where T⁻¹ Φ T is block
+    z = T⁻¹ ξ of :func:`gustrom.builder.reduction.modal_blocks.block_diagonal`, where T⁻¹ Φ T is block
     diagonal (a sparse product per step), and a block of :data:`BLOCK` samples at a time: the input
     and output products of a block are one matrix product each (none while the gust is away from
     every station); only the block-diagonal step runs sample by sample.

@@ -41,7 +41,7 @@
  *                                (the start time during initialisation; outputs computed lazily from the
  *                                current state, parameters and inputs); every value written, GR_ERROR with
  *                                msg for the first that is not finite or if the parameters do not allow
- *                                outputs (gr_get_each).
+ *                                outputs.
  *   start(model, t, msg)         leave initialisation at the start time t: check the parameters,
  *                                compute the initial state from them and the inputs; GR_ERROR with
  *                                msg if they are refused or a value is not finite.
@@ -108,29 +108,6 @@ GR_INTERNAL GrVariable *gr_define(GrVariable *var, GrType type, GrCausality caus
     __attribute__((format(printf, 5, 6)))
 #endif
     ;
-
-/* A core's get of one value (the contract's get for n = 1). */
-typedef GrStatus GrGetOne(void *model, double t, uint32_t vr, double *value, GrMsg *msg);
-
-#if defined(__GNUC__)
-#define GR_ALWAYS_INLINE __attribute__((always_inline)) inline
-#else
-#define GR_ALWAYS_INLINE inline
-#endif
-
-/* The contract's get from a core's get of one value: every value read, msg from the first failure. Inlined with
- * a GR_ALWAYS_INLINE `one`, so that the loop has no call per value. */
-static GR_ALWAYS_INLINE GrStatus gr_get_each(GrGetOne *one, void *model, double t, const uint32_t vr[], size_t n,
-                                   double value[], GrMsg *msg)
-{
-    GrStatus status = GR_OK;
-    GrMsg later;
-    size_t i;
-    for (i = 0; i < n; i++)
-        if (one(model, t, vr[i], &value[i], status == GR_OK ? msg : &later) != GR_OK)
-            status = GR_ERROR;
-    return status;
-}
 
 /* Block ids of the resource container. */
 enum { GR_BLOCK_COUPLED_ROM = 1, GR_BLOCK_GUST_ROM = 2, GR_BLOCK_GUST_GENERATOR = 3, GR_BLOCK_FLIGHT_DYNAMICS = 4 };

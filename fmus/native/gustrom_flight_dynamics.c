@@ -450,30 +450,18 @@ static void *create(const unsigned char *payload, size_t size, GrMsg *msg)
 /* The state: x once started, else the initial state of the parameters. */
 static const double *state(const Flight *f) { return f->v.own[0] != 0.0 ? f->v.own + 1 : f->x0; }
 
-static GR_ALWAYS_INLINE GrStatus get_one(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
+/* The outputs computed from the state first if one is asked for and they are out of date (time invariant). */
+static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
 {
     Flight *f = (Flight *)model;
-    (void)t;                     /* time invariant */
-    if (vr > f->v.n_starts && f->v.dirty) {
-        if (!prepare(f, msg)) {
-            *value = NAN;
-            return GR_ERROR;
-        }
+    (void)t;
+    if (f->v.dirty && gr_values_asks_output(&f->v, vr, n)) {
+        if (!prepare(f, msg))
+            return gr_values_read(&f->v, vr, n, value, 1, msg);
         outputs(f, state(f), f->v.value + f->v.n_starts);
         f->v.dirty = 0;
     }
-    *value = f->v.value[vr - 1];
-    if (!isfinite(*value)) {
-        gr_msg(msg, "output '%s' is not finite (%.17g): the inputs or the state are too large", f->v.vars[vr - 1].name,
-               *value);
-        return GR_ERROR;
-    }
-    return GR_OK;
-}
-
-static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
-{
-    return gr_get_each(get_one, model, t, vr, n, value, msg);
+    return gr_values_read(&f->v, vr, n, value, 0, msg);
 }
 
 /* Commit state x and the outputs in v.next. */

@@ -397,28 +397,17 @@ static void *create(const unsigned char *payload, size_t size, GrMsg *msg)
     return g;
 }
 
-static GR_ALWAYS_INLINE GrStatus get_one(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
+/* The outputs evaluated at t first if one is asked for and they are not those of t. */
+static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
 {
     Gust *g = (Gust *)model;
-    if (vr > g->v.n_starts && (g->v.dirty || t != g->t_out)) {
-        if (!prepare(g, msg)) {
-            *value = NAN;
-            return GR_ERROR;
-        }
+    if ((g->v.dirty || t != g->t_out) && gr_values_asks_output(&g->v, vr, n)) {
+        if (!prepare(g, msg))
+            return gr_values_read(&g->v, vr, n, value, 1, msg);
         evaluate(g, t, g->v.next);
         commit(g, t);
     }
-    *value = g->v.value[vr - 1];
-    if (!isfinite(*value)) {
-        gr_msg(msg, "output '%s' is not finite (%.17g)", g->v.vars[vr - 1].name, *value);
-        return GR_ERROR;
-    }
-    return GR_OK;
-}
-
-static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
-{
-    return gr_get_each(get_one, model, t, vr, n, value, msg);
+    return gr_values_read(&g->v, vr, n, value, 0, msg);
 }
 
 static GrStatus start(void *model, double t, GrMsg *msg)

@@ -443,16 +443,31 @@ static void reset(void *model)
     rom->nz_v_known = 0;
 }
 
+/* Store value into *dst; nonzero if its bits differ from the value there before. */
+static uint64_t store(double *dst, double value)
+{
+    uint64_t before, after;
+    memcpy(&before, dst, sizeof before);
+    memcpy(&after, &value, sizeof after);
+    *dst = value;
+    return before ^ after;
+}
+
+/* The values stored; the outputs and the nonzero inputs are recomputed only if a value changed (a master sets
+ * every input at every step, and most of them keep their value: the gust is at few stations). */
 static void set(void *model, const uint32_t vr[], size_t n, const double value[])
 {
     Rom *rom = (Rom *)model;
+    uint64_t changed = 0;
     size_t i;
     for (i = 0; i < n; i++) {
         if (vr[i] >= rom->vr_input)
-            rom->v[vr[i] - rom->vr_input] = value[i];
+            changed |= store(&rom->v[vr[i] - rom->vr_input], value[i]);
         else
-            rom->chi0[vr[i] - rom->vr_extra] = value[i];   /* initial.*: the only settable parameters */
+            changed |= store(&rom->chi0[vr[i] - rom->vr_extra], value[i]);   /* initial.*: the only settable parameters */
     }
+    if (changed == 0)
+        return;
     rom->stale |= rom->state[0] == 0.0 ? STALE_Z | STALE_U : STALE_U;   /* z0 follows u and chi0 */
     rom->nz_v_known = 0;
 }
@@ -523,32 +538,44 @@ static size_t update_outputs(Rom *rom)
 
 static const char *output_name(const Rom *rom, size_t k) { return rom->vars[rom->vr_output - 1 + k].name; }
 
-static GR_ALWAYS_INLINE GrStatus get_one(void *model, double t, uint32_t vr, double *value, GrMsg *msg)
+/* The value of vr; the outputs are up to date (get). */
+static double value_of(const Rom *rom, uint32_t vr)
 {
-    Rom *rom = (Rom *)model;
-    (void)t;                                    /* time invariant */
-    if (vr < rom->vr_extra) {
-        *value = rom->station[vr - 1];
-    } else if (vr < rom->vr_input) {
-        *value = rom->variant == &COUPLED ? rom->chi0[vr - rom->vr_extra] : rom->extra[vr - rom->vr_extra];
-    } else if (vr < rom->vr_output) {
-        *value = rom->v[vr - rom->vr_input];
-    } else {
-        if (rom->stale)
-            update_outputs(rom);
-        *value = rom->y[vr - rom->vr_output];
-        if (!isfinite(*value)) {
-            gr_msg(msg, "output '%s' is not finite (%.17g): the inputs or the state are too large", rom->vars[vr - 1].name,
-                   *value);
-            return GR_ERROR;
-        }
-    }
-    return GR_OK;
+    if (vr >= rom->vr_output)
+        return rom->y[vr - rom->vr_output];
+    if (vr >= rom->vr_input)
+        return rom->v[vr - rom->vr_input];
+    if (vr >= rom->vr_extra)
+        return rom->variant == &COUPLED ? rom->chi0[vr - rom->vr_extra] : rom->extra[vr - rom->vr_extra];
+    return rom->station[vr - 1];
 }
 
+/* The outputs brought up to date once (if one is asked for), then every value read; the first non-finite output
+ * reported (the time does not matter: the model is time invariant). */
 static GrStatus get(void *model, double t, const uint32_t vr[], size_t n, double value[], GrMsg *msg)
 {
-    return gr_get_each(get_one, model, t, vr, n, value, msg);
+    Rom *rom = (Rom *)model;
+    uint32_t last = 0;
+    unsigned bad = 0;
+    size_t i;
+    (void)t;
+    for (i = 0; rom->stale && i < n; i++)
+        if (vr[i] >= rom->vr_output) {
+            update_outputs(rom);
+            break;
+        }
+    for (i = 0; i < n; i++) {
+        value[i] = value_of(rom, vr[i]);
+        bad |= (unsigned)!(fabs(value[i]) <= DBL_MAX);
+    }
+    for (i = 0; bad && i < n && last == 0; i++)
+        if (!isfinite(value[i]))
+            last = vr[i];
+    if (last == 0)
+        return GR_OK;
+    gr_msg(msg, "output '%s' is not finite (%.17g): the inputs or the state are too large", rom->vars[last - 1].name,
+           value_of(rom, last));
+    return GR_ERROR;
 }
 
 static GrStatus start(void *model, double t, GrMsg *msg)

@@ -2,6 +2,7 @@
 #include "gustrom_runtime.h"
 
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -571,12 +572,31 @@ static int plain_input(const GrInstance *inst, GrType type, uint32_t vr, double 
            (inst->phase & (GR_INSTANTIATED | GR_INITIALIZATION | GR_STEP)) && isfinite(value);
 }
 
+/* 1 if every vr[i] is a float64 input that may be set now to the finite x[i]: the common case of gr_set, checked
+ * without a branch per value (an out-of-range vr reads kind[0] and is refused by the range test). */
+static int plain_float64_inputs(const GrInstance *inst, const uint32_t vr[], size_t n, const double *x)
+{
+    const unsigned char want = KIND(GR_REAL, GR_INPUT);
+    unsigned bad = (inst->phase & (GR_INSTANTIATED | GR_INITIALIZATION | GR_STEP)) == 0;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        const uint32_t k = vr[i] - 1u;
+        const int inside = k < inst->n_vars;
+        bad |= (unsigned)!inside | (unsigned)(inst->kind[inside ? k : 0] != want) | (unsigned)!(fabs(x[i]) <= DBL_MAX);
+    }
+    return !bad;
+}
+
 GrStatus gr_set(GrInstance *inst, const char *fn, GrType type, const uint32_t vr[], size_t n, const void *values,
                 GrRead *read)
 {
     size_t i;
     if (n > 0 && (vr == NULL || values == NULL))
         return gr_error(inst, "%s: NULL value reference or value array for %lu values", fn, (unsigned long)n);
+    if (read == gr_read_double && type == GR_REAL && plain_float64_inputs(inst, vr, n, (const double *)values)) {
+        inst->block->set(inst->model, vr, n, (const double *)values);
+        return GR_OK;
+    }
     for (i = 0; i < n; i++) {  /* all checked first: a rejected call has no effect */
         const double value = value_at(read, values, i);
         if (!plain_input(inst, type, vr[i], value)) {   /* the full checks, with the reason */

@@ -1,6 +1,7 @@
 /* The variable table, start-value payload and FMU state of the value blocks (gustrom_values.h). */
 #include "gustrom_values.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -183,6 +184,34 @@ int gr_values_finite_outputs(const GrValues *v, const double *out, GrMsg *msg)
             return 0;
         }
     return 1;
+}
+
+int gr_values_asks_output(const GrValues *v, const uint32_t vr[], size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (vr[i] > v->n_starts)
+            return 1;
+    return 0;
+}
+
+GrStatus gr_values_read(const GrValues *v, const uint32_t vr[], size_t n, double value[], int failed, GrMsg *msg)
+{
+    unsigned bad = 0;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        value[i] = failed && vr[i] > v->n_starts ? NAN : v->value[vr[i] - 1];
+        bad |= (unsigned)!(fabs(value[i]) <= DBL_MAX);
+    }
+    if (failed)
+        return GR_ERROR;
+    for (i = 0; bad && i < n; i++)
+        if (!isfinite(value[i])) {
+            gr_msg(msg, "output '%s' is not finite (%.17g): the inputs or the state are too large",
+                   v->vars[vr[i] - 1].name, value[i]);
+            return GR_ERROR;
+        }
+    return GR_OK;
 }
 
 const GrVariable *gr_values_variables(const void *model, uint32_t *n)

@@ -69,6 +69,14 @@ GR_INTERNAL void *gr_values_create(size_t model_size, const GrLayout *layout, co
 /* 1 if the outputs out[0 .. n_vars - n_starts) are finite, else 0 with msg naming the first other. */
 GR_INTERNAL int gr_values_finite_outputs(const GrValues *v, const double *out, GrMsg *msg);
 
+/* 1 if one of vr[0 .. n) is an output. */
+GR_INTERNAL int gr_values_asks_output(const GrValues *v, const uint32_t vr[], size_t n);
+
+/* The values of vr[0 .. n) (outputs up to date) into value; GR_ERROR with msg naming the first non-finite one. With
+ * `failed` (the outputs cannot be computed) the outputs read as NaN and GR_ERROR returns (msg set by the caller). */
+GR_INTERNAL GrStatus gr_values_read(const GrValues *v, const uint32_t vr[], size_t n, double value[], int failed,
+                                    GrMsg *msg);
+
 /* GrBlock functions of a model whose first member is its GrValues. */
 GR_INTERNAL void gr_values_destroy(void *model);
 GR_INTERNAL const GrVariable *gr_values_variables(const void *model, uint32_t *n);

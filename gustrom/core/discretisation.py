@@ -46,16 +46,28 @@ def expm(m: np.ndarray) -> np.ndarray:
     return e
 
 
+def input_scale(ah: np.ndarray, bh: np.ndarray) -> float:
+    """β = 2^k with ‖Bh‖₁/β ≤ max(‖Ah‖₁, 1): Γ₀, Γ₁ are linear in B, so the Van Loan matrix may carry Bh/β and
+    the blocks times β (exactly: β is a power of two). Without it a large B alone would add squarings, which
+    cost Φ its accuracy (an integrator's drift over a run)."""
+    nb = float(np.max(np.sum(np.abs(bh), axis=0))) if bh.size else 0.0
+    na = max(float(np.max(np.sum(np.abs(ah), axis=0))) if ah.size else 0.0, 1.0)
+    if not (math.isfinite(nb) and nb > na):
+        return 1.0
+    return 2.0 ** math.ceil(math.log2(nb / na))
+
+
 def linear_hold(a: np.ndarray, b: np.ndarray, h: float) -> Hold:
     """(Φ, Γ₀, Γ₁) of the module docstring for step ``h``; OverflowError if they are not finite."""
     r, m = a.shape[0], b.shape[1]
+    beta = input_scale(a * h, b * h)
     big = np.zeros((r + 2 * m, r + 2 * m))
     big[:r, :r] = a * h
-    big[:r, r:r + m] = b * h
+    big[:r, r:r + m] = b * (h / beta)
     big[r:r + m, r + m:] = np.eye(m)
     e = expm(big)
-    mats = (np.ascontiguousarray(e[:r, :r]), np.ascontiguousarray(e[:r, r:r + m]),
-            np.ascontiguousarray(e[:r, r + m:]))
+    mats = (np.ascontiguousarray(e[:r, :r]), np.ascontiguousarray(e[:r, r:r + m] * beta),
+            np.ascontiguousarray(e[:r, r + m:] * beta))
     if not all(np.all(np.isfinite(x)) for x in mats):
         raise OverflowError(f"the discretisation for the step {h!r} s overflows")
     return mats
