@@ -251,6 +251,8 @@ def cmd_build(args: argparse.Namespace) -> int:
     opts = BuildOptions(aircraft=args.aircraft, preset=args.preset, variant=args.variant, pod_kind=args.pod_snapshots,
                         dt=require_positive("--dt", args.dt, "s"), nonlinear=not args.no_nonlinear,
                         fmus=not args.no_fmus, report_figures=not args.no_report_figures)
+    if args.aero_balanced_tolerance is not None:
+        opts.aero_balanced_tolerance = args.aero_balanced_tolerance
     s = build(opts, args.out)
     v = s.validation
     rows = condensed_rows(v.cases)
@@ -454,7 +456,7 @@ def campaign_table(doc: "CampaignDocument") -> list[str]:
 def cmd_demo(args: argparse.Namespace) -> int:
     """`gustrom build` on the aircraft, then `gustrom validate` on the result."""
     args.variant, args.pod_snapshots, args.dt, args.no_nonlinear, args.no_fmus = "interpolated", "coupled", 0.002, False, False
-    args.no_report_figures = False
+    args.no_report_figures, args.aero_balanced_tolerance = False, None
     built = cmd_build(args)
     args.json, args.no_convergence, args.fmus = False, False, "native"
     validated = cmd_validate(args)
@@ -499,6 +501,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-fmus", action="store_true", help="write no FMUs (nor system.ssp): the ROMs, the FOM checks "
                    "and the report only")
     p.add_argument("--no-report-figures", action="store_true", help="the report's tables without its figures")
+    p.add_argument("--aero-balanced-tolerance", type=float,
+                   help="GustROM's balanced truncation: twice the sum of the dropped singular values over the largest "
+                        "(default 1e-3); 0 keeps the projected aerodynamic ROM")
     p.set_defaults(func=cmd_build)
     p = sub.add_parser("simulate", help="time-domain FOM run (1-cos gust and/or pitch disturbance) to CSV")
     _aircraft_args(p)

@@ -61,8 +61,9 @@ TOLERANCES.update({f"{system} vs FOM ({master})": TOLERANCES[f"{system} vs FOM"]
                    for master in MASTERS[1:]})
 #: Each master's step against the FOM: the default step / this. libcosim's algorithm lags every feedthrough
 #: output by one step (``jacobi-no-refresh``, :mod:`.cosim`), which at the default step costs up to 6.7 % on the
-#: H = 9 m gust (default aircraft; 1.01 % at an eighth of the step); at a sixteenth it stays below 0.7 %.
-FOM_STEP_DIVISOR = {"compiled": 1, "libcosim": 16}
+#: H = 9 m gust (default aircraft; 1.01 % at an eighth of the step); the fastest station load, the tailplane
+#: root torque in the lateral H = 9 m gust, still lost 1.165 % at a sixteenth and 0.819 % at a thirty-second.
+FOM_STEP_DIVISOR = {"compiled": 1, "libcosim": 32}
 CONVERGENCE_CASE = "gust_H30"
 CONVERGENCE_STEPS = (0.008, 0.004, 0.002, 0.001)
 CONVERGENCE_REFERENCE_STEP = 0.00025

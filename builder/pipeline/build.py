@@ -37,7 +37,7 @@ from typing import TypeVar
 import numpy as np
 from tqdm import tqdm
 
-from gustrom.builder.reduction.aero_rom import build_aero_rom
+from gustrom.builder.reduction.aero_rom import balance_aero_rom, build_aero_rom
 from gustrom.builder.aircraft.definition import Aircraft, load_aircraft
 from gustrom.builder.aircraft.toml_writer import to_toml
 from gustrom.builder.export.fmu_sets import FOLDERS
@@ -97,6 +97,7 @@ class BuildOptions:
     nonlinear: bool = True
     fmus: bool = True               # False: no FMU sets and no system.ssp (e.g. the points of a campaign)
     report_figures: bool = True     # False: the report's tables without its figures (half a coarse build's time)
+    aero_balanced_tolerance: float = 1e-3   # GustROM's balanced truncation (docs/design.md §7.1a); 0: none
 
     def check(self) -> Aircraft:
         """Check every option and load the aircraft with the preset (InputError naming the first bad one)."""
@@ -107,6 +108,10 @@ class BuildOptions:
         """Check every option but the aircraft (InputError naming the first bad one)."""
         for name in ("dt", "t_gust", "t_initial", "k_max", "station_spacing"):
             require_positive(name, getattr(self, name))
+        tol = self.aero_balanced_tolerance
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0.0 <= tol < 1.0):
+            raise InputError(f"aero_balanced_tolerance must be a number in [0, 1) (0: no balanced truncation), "
+                             f"got {tol!r}")
         require_choice("variant", self.variant, VARIANTS)
         require_choice("pod_kind", self.pod_kind, SNAPSHOT_KINDS)
         if isinstance(self.n_snapshots, bool) or not isinstance(self.n_snapshots, int) or self.n_snapshots < 2:
@@ -196,6 +201,7 @@ class Builder:
         self.turbulence: list[TurbulenceAnalysis] = []
         self.fmus: list[str] = []
         self.fmu_sets = FmuSetInfo()
+        self.aero_orders: dict[str, int] = {}
         self.bar: tqdm | None = None
 
     def stage(self, name: str, fn: Callable[[], T]) -> T:
@@ -374,8 +380,15 @@ class Builder:
         st = roms["combined"].station_x
         x = fom.gust_points_stability()[:, 0]
         from gustrom.builder.reduction.gust_stations import interpolation_matrix
-        build_aero_rom(fom, idn, pod_basis, interpolation_matrix(x, st), st, ROM_DIRECTIONS).save(
-            self.tmp / "rom" / "rom_aero.npz")
+        model = build_aero_rom(fom, idn, pod_basis, interpolation_matrix(x, st), st, ROM_DIRECTIONS)
+        self.aero_orders = {"projected": model.order}
+        if self.o.aero_balanced_tolerance > 0.0:
+            ref = fom.aircraft.reference
+            bal = balance_aero_rom(model, fom.speed, ref.c_ref, ref.b_ref, self.o.k_max, self.o.aero_balanced_tolerance)
+            model = bal.model
+            self.aero_orders.update(bal.orders)
+        self.aero_orders["order"] = model.order
+        model.save(self.tmp / "rom" / "rom_aero.npz")
 
     def write_ssp(self, tmp: Path, case_name: str = "gust_H58") -> None:
         """OUT/system.ssp: the split system parameterised for ``case_name`` (its gust, duration and step)."""
@@ -428,6 +441,7 @@ class Builder:
                         singular_values=pod_basis.singular_values.tolist(),
                         energy_fraction=pod_basis.energy_fraction.tolist(), lfd_solves=pod_basis.lfd_solves),
             rom=RomInfo(n_states=roms["combined"].order, gust_stations=len(roms["combined"].station_x),
+                        aero_states=dict(self.aero_orders),
                         variants={k: RomVariant(order=r.order, eigenvalues=list(r.eigenvalues())) for k, r in roms.items()},
                         pod_Aff_eigenvalues=list(np.linalg.eigvals(aff)), traced_eigenvalues=traced),
             cost=self.cost_info, fourier_vs_time_domain=self.fourier, fmus=self.fmus,

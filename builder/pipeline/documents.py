@@ -283,13 +283,15 @@ class RomVariant:
 
 @dataclass(kw_only=True)
 class RomInfo:
-    """The ROMs: states of the combined ROM, gust stations, eigenvalues of every variant."""
+    """The ROMs: states of the combined ROM, gust stations, eigenvalues of every variant; GustROM's states
+    ("projected", then after its balanced truncation "order" and those of each input group)."""
 
     n_states: int
     gust_stations: int
     variants: dict[str, RomVariant]
     pod_Aff_eigenvalues: list[complex]
     traced_eigenvalues: list[complex]
+    aero_states: dict[str, int] = field(default_factory=dict)
 
 
 @dataclass(kw_only=True)

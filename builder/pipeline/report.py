@@ -481,6 +481,12 @@ def section_rom(summary: BuildSummary, fig: str | None) -> list[str]:
     lines = ["## Reduced-order models", ""]
     lines += md_table(["variant", "order", "max Re λ [1/s]", f"eigenvalues with Re λ > {UNSTABLE_RE:g} 1/s"], rows)
     lines += ["", f"Real-valued realisation used for time stepping: {fmt(rom.n_states)} states."]
+    aero = dict(rom.aero_states)
+    if aero:
+        groups = {k: v for k, v in aero.items() if k not in ("projected", "order")}
+        lines += ["", f"GustROM (the split system's aerodynamic ROM): {fmt(aero['projected'])} states projected"
+                  + (f", {fmt(aero['order'])} after its balanced truncation ("
+                     + ", ".join(f"{k} {fmt(v)}" for k, v in groups.items()) + ")" if groups else "") + "."]
     if fig:
         lines += ["", "Eigenvalues (paper Fig. 9): traced flight-dynamics eigenvalues, eigenvalues of each ROM's "
                   "reduced matrix Ψᴴ A Φ, and of the POD-only projection of A_ff; negative imaginary parts omitted.",

@@ -45,12 +45,15 @@ from gustrom.core.linear_model import LinearModel
 from gustrom.core.signals import AERO_ROM_SIGNALS, MOTION_INPUTS, MOTION_RATES, direction_label, gust_directions, \
     gust_inputs, station_signals
 
+from .balanced import Balancing, balanced_truncation
 from .identification import Identification
 from .pod import N_SNAPSHOTS, PODBasis, snapshot_frequencies
 from .rom import emd_real_basis
 
 MOTION_SNAPSHOTS = N_SNAPSHOTS   #: frequencies of the motion-response snapshots (40)
 MOTION_POD_TOLERANCE = 1e-4      #: relative singular-value cut of the motion POD
+#: The balanced truncation's band over the ROM's (2 U k_max / c): the '1-cos' gusts down to H = 9 m reach past it.
+BALANCING_BAND = 3.0
 
 
 def build_aero_rom(fom: FullOrderModel, idn: Identification, pod_basis: PODBasis, N: np.ndarray,
@@ -95,3 +98,14 @@ def motion_modes(fom: FullOrderModel, n_snapshots: int = MOTION_SNAPSHOTS,
 def output_map(fom: FullOrderModel) -> np.ndarray:
     """(14, 6) map P of the body loads f to the outputs :data:`gustrom.core.signals.AERO_ROM_SIGNALS` (module docstring)."""
     return np.vstack([np.eye(6), fom.coefficient_rows(), fom.rigid.T.T @ fom.R6])
+
+
+def balance_aero_rom(model: LinearModel, speed: float, c_ref: float, b_ref: float, k_max: float,
+                     tolerance: float) -> Balancing:
+    """GustROM's balanced truncation (:mod:`.balanced`): frozen gusts at ``speed`` up to :data:`BALANCING_BAND`
+    times the ROM's band 2 U k_max / c, motion up to the band with the body rates weighted by the half span (the
+    speed they give the wing tips)."""
+    band = float(angular_frequency(k_max, speed, c_ref))
+    return balanced_truncation(model, speed, BALANCING_BAND * band, tolerance,
+                               motion_scale=np.r_[np.ones(3), np.full(3, b_ref / 2)],
+                               motion_omega_max=band)
