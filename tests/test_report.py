@@ -80,7 +80,9 @@ SUMMARY = {
                          "emd": {"order": 12, "eigenvalues": eig((-1.1, 1.6), (-1.1, -1.6), (0.01, 0))},
                          "pod": {"order": 8, "eigenvalues": eig((-40, 100), (-5, 0))}},
             "pod_Aff_eigenvalues": eig((-42, 90), (-6, 0.5)),
-            "traced_eigenvalues": eig((-1.1, 1.6), (-1.1, -1.6), (0.01, 0))},
+            "traced_eigenvalues": eig((-1.1, 1.6), (-1.1, -1.6), (0.01, 0)),
+            "aero_states": {"projected": 60, "gust.w": 6, "gust.v": 7, "symmetric motion": 9,
+                            "antisymmetric motion": 8, "order": 30}},
     "cost": {"lfd_solves": 92, "lfd_solves_detail": {"gaf": 42, "pod": 20}, "build_seconds": 40.0,
              "fom_assembly_seconds": 3.0, "fom_gust_seconds": 30.0, "rom_gust_seconds": 0.05,
              "speedup": 600.0, "lfd_solve_seconds": 0.43, "build_to_fom_ratio": 1.33, "fom_run_lfd_equivalent": 69,
@@ -218,6 +220,8 @@ def test_pod_rom_and_cost_sections(full_report):
     _, text = full_report
     assert "**Modes kept:** 8 (coupled snapshots, 10 reduced frequencies" in text
     assert "| ROM (combined) | 20 |" in text and "| ROM (POD only) | 8 |" in text
+    assert ("GustROM (the split system's aerodynamic ROM): 60 states projected, 30 after its balanced truncation "
+            "(gust.w 6, gust.v 7, symmetric motion 9, antisymmetric motion 8).") in text
     assert "| ROM build, LFD solves | 92 | 80 |" in text
     assert "| build / one FOM run | 1.33 | 1.67 |" in text
     assert "| speed-up of a gust run (FOM / ROM) | 600 | – |" in text
