@@ -16,11 +16,10 @@ pytestmark = pytest.mark.slow
 #: loads.F[1..3] or gaf[1..6] — is held to RTOL of the largest peak of that vector's components (of the same FMU):
 #: round-off in a rotated vector scales with the vector, and a small component (a root's spanwise force beside kN
 #: of shear, the pitch rate in a gust from 45°) carries it.
-#: RTOL is 2e-9, not issue 11's 1e-9: with the two-direction ROM (coarse GustROM order 150+, 120 gust inputs) the
-#: split system's pitch rate, integrated by FlightDynamics6DOF from GustROM's loads (native: the modal form;
-#: pythonfmu: the dense rate hold), differs by up to 1.16e-9 of its peak (vertical gusts, README), and
-#: CoupledGustROM's motion.x (an integrator-like position) by 1.46e-9 in the initial pitch case.
-RTOL = 2e-9
+#: RTOL is issue 11's 1e-9. It was 2e-9 while the pythonfmu ROMs' hold lost accuracy to squarings forced by a large B
+#: (split pitch rate 1.16e-9, CoupledGustROM motion.x 1.46e-9); with B h / 2^k in the Van Loan matrix
+#: (gustrom.core.discretisation) the coarse build measures 2.29e-10 (split) and 5.12e-10 (coupled).
+RTOL = 1e-9
 QUIET = 1e-4
 STATION_COMPONENTS = {c for comps in STATION_LOAD_NAMES.values() for c in comps}
 
