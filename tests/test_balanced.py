@@ -42,7 +42,7 @@ def test_frequency_gramian_is_the_closed_form_of_a_first_order_lag() -> None:
     nodes, w = np.polynomial.legendre.leggauss(800)
     for a, big in ((0.5, 300.0), (40.0, 100.0)):
         omega, weights = (nodes + 1) * big / 2, w * big / 2
-        p = frequency_gramian(np.array([[-a]]), np.array([[1.0]]), np.ones((omega.size, 1, 1)), np.zeros((1, 0)),
+        p = frequency_gramian(np.linalg.eig(np.array([[-a]])), np.array([[1.0]]), np.ones((omega.size, 1, 1)), np.zeros((1, 0)),
                               omega, weights)
         assert p[0, 0] == pytest.approx(np.arctan(big / a) / (np.pi * a), rel=1e-10)
 

@@ -113,10 +113,11 @@ def excitation(model: LinearModel, group: Group, omega: np.ndarray, speed: float
     return (omega <= motion_omega_max)[:, None, None] * scale[None]
 
 
-def frequency_gramian(lam: np.ndarray, b: np.ndarray, e: np.ndarray, x0: np.ndarray, omega: np.ndarray,
-                      weights: np.ndarray) -> np.ndarray:
-    """P = (1/π) ∫ Re[X Xᴴ] dω, X = (iω − Λ)⁻¹ (B E(ω), x₀), by the quadrature (omega, weights)."""
-    ev, vec = np.linalg.eig(lam)
+def frequency_gramian(modes: tuple[np.ndarray, np.ndarray], b: np.ndarray, e: np.ndarray, x0: np.ndarray,
+                      omega: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """P = (1/π) ∫ Re[X Xᴴ] dω, X = (iω − Λ)⁻¹ (B E(ω), x₀), by the quadrature (omega, weights); ``modes`` is
+    ``np.linalg.eig(Λ)``, computed once for every group."""
+    ev, vec = modes
     vb, vx = np.linalg.solve(vec, b), np.linalg.solve(vec, x0)
     parts = [np.hstack([vb @ ew, vx]) * np.sqrt(wt / np.pi) / (1j * w - ev)[:, None]
              for w, wt, ew in zip(omega, weights, e)]
@@ -199,7 +200,8 @@ def balanced_truncation(model: LinearModel, speed: float, omega_max: float, tole
     ms = np.ones(6) if motion_scale is None else np.asarray(motion_scale, float)
     groups = input_groups(model)
     band = omega_max if motion_omega_max is None else motion_omega_max
-    gramians = [frequency_gramian(lam_f, b_f[:, g.inputs], excitation(model, g, omega, speed, ms, band),
+    modes = np.linalg.eig(lam_f)
+    gramians = [frequency_gramian(modes, b_f[:, g.inputs], excitation(model, g, omega, speed, ms, band),
                                   initial_scale * xz[np.ix_(fast, list(g.displacements))], omega, weights)
                 for g in groups]
     norms = [output_norms(c_f, p) for p in gramians]
